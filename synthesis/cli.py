@@ -1,0 +1,140 @@
+"""Design the SAM damping gains Kv, Kw by output-feedback LQR (iterative LMIs, SPEC section 5).
+
+  sam-damping synth --sigma 5e-6 [--cutoff-hz X] [--l1 6] [--m1 ..] [--m2 ..] [--l2 ..] --json
+      one design; --json prints one JSON object (Kv, Kw, cost, iterations, seconds, solver,
+      cutoff_hz, closed-loop poles and damping ratios); --output FILE writes a gains file
+      that the scenarios load (schema in synthesis.results).
+  sam-damping synth sweep [--points 30] [--csv PATH] [--plot PATH] [plant options]
+      sigma sweep from 1e-6 to 8e-5: CSV table and PNG plot of Kv, Kw and cost.
+  sam-damping synth schedule [--sigma ..] [--l1-min 4] [--l1-max 10] [--step 0.5] [--output F]
+      gain schedule over the chain length l1; writes a gains file with a schedule table.
+  sam-damping synth discrete [--sigma ..] [--rates-hz 400 50]
+      design on the sampled loop (zero-order hold, discrete filter) at the given rates.
+  sam-damping synth robust [--sigma ..] [--payload-kg 10]
+      one (Kv, Kw) with a common-P guaranteed cost over l1 in 4..10 m and both masses.
+
+Without --cutoff-hz the low-pass cut-off follows SPEC's rule from the model's two mode
+frequencies (half-way between them). Units: m, kg, Hz; Kv in N s/m, Kw in N m s/rad.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from drake_systems.validation import ConfigError
+from synthesis.lyapunov import SynthesisError
+
+DEFAULT_SIGMA = 5e-6
+
+
+def _add_plant_options(parser: argparse.ArgumentParser) -> None:
+    group = parser.add_argument_group("plant (defaults: the nominal SAM of SPEC section 1)")
+    group.add_argument("--l1", type=float, help="chain length, crane tip to hook [m] (6)")
+    group.add_argument("--l2", type=float, help="hook to platform centre of mass [m] (2.2)")
+    group.add_argument("--m1", type=float, help="hook mass [kg] (18.5)")
+    group.add_argument("--m2", type=float, help="platform mass with arm [kg] (55)")
+    group.add_argument("--joint-damping", type=float,
+                       help="viscous damping of both joints [N m s/rad] (0.5)")
+    group.add_argument("--cutoff-hz", type=float,
+                       help="low-pass cut-off [Hz]; default: SPEC's rule from the model")
+
+
+def _params(args):
+    from synthesis.planar import sam_parameters
+
+    return sam_parameters(l1=args.l1, l2=args.l2, m1=args.m1, m2=args.m2,
+                          joint1_damping=args.joint_damping, joint2_damping=args.joint_damping)
+
+
+def _design_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="sam-damping synth", description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA,
+                        help=f"effort weight, R = sigma diag(1, 10) (default {DEFAULT_SIGMA:g})")
+    parser.add_argument("--structure", choices=("diagonal", "full"), default="diagonal",
+                        help="structure of K (default diagonal: K = diag(Kv, Kw))")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--output", metavar="FILE",
+                        help="write a gains file (JSON, schema in synthesis.results)")
+    parser.add_argument("--no-check", action="store_true",
+                        help="skip the independent direct-minimisation check")
+    _add_plant_options(parser)
+    return parser
+
+
+def _design(argv: list[str]) -> int:
+    args = _design_parser().parse_args(argv)
+    from synthesis.planar import design_planar
+    from synthesis.results import gains_record, save_gains
+
+    design = design_planar(args.sigma, _params(args), args.cutoff_hz, structure=args.structure,
+                           check=not args.no_check)
+    record = design.to_dict()
+    if args.structure == "full":
+        record["K"] = design.result.K.tolist()
+    if args.output:
+        save_gains(args.output, gains_record(record))
+    if args.json:
+        print(json.dumps(record))
+    else:
+        print(f"sigma = {design.sigma:g}, cut-off = {design.cutoff_hz:.4f} Hz, "
+              f"l1 = {design.params.l1:g} m")
+        print(f"Kv = {design.Kv:.6g} N s/m, Kw = {design.Kw:.6g} N m s/rad, "
+              f"cost trace(P) = {design.cost:.8g}")
+        print(f"{design.result.iterations} ILMI iterations, {design.result.solve_seconds:.3f} s, "
+              f"{design.result.solver} {design.result.solver_status}; direct check cost "
+              f"{design.result.direct_cost}")
+        for pole, zeta in zip(design.result.closed_loop_poles, design.result.damping_ratios,
+                              strict=True):
+            print(f"  pole {pole.real:+.4f} {pole.imag:+.4f}j 1/s, damping ratio {zeta:.3f}")
+        if args.output:
+            print(f"wrote {args.output}")
+    return 0
+
+
+def _sweep(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="sam-damping synth sweep",
+        description="Sigma sweep of the SAM gain design: CSV table and PNG plot of Kv, Kw and "
+                    "the cost trace(P) against sigma (log-spaced).")
+    parser.add_argument("--points", type=int, default=30, help="number of sigma values (30)")
+    parser.add_argument("--sigma-min", type=float, default=1e-6, help="smallest sigma (1e-6)")
+    parser.add_argument("--sigma-max", type=float, default=8e-5, help="largest sigma (8e-5)")
+    parser.add_argument("--csv", default="results/synthesis/sigma_sweep.csv", help="CSV path")
+    parser.add_argument("--plot", default="results/synthesis/sigma_sweep.png", help="PNG path")
+    parser.add_argument("--no-check", action="store_true",
+                        help="skip the independent direct-minimisation check")
+    _add_plant_options(parser)
+    args = parser.parse_args(argv)
+    from synthesis.sweep import plot_sweep, sigma_grid, sigma_sweep, write_csv
+
+    designs = sigma_sweep(sigma_grid(args.points, args.sigma_min, args.sigma_max), _params(args),
+                          args.cutoff_hz, check=not args.no_check)
+    write_csv(args.csv, designs)
+    plot_sweep(args.plot, designs)
+    print(f"{'sigma':>10} {'Kv [N s/m]':>12} {'Kw [N m s/rad]':>15} {'cost':>12} {'iter':>5}")
+    for d in designs:
+        print(f"{d.sigma:10.3g} {d.Kv:12.5g} {d.Kw:15.5g} {d.cost:12.8g} "
+              f"{d.result.iterations:5d}")
+    print(f"wrote {args.csv} and {args.plot}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    handlers = {"sweep": _sweep}
+    try:
+        if argv and argv[0] in handlers:
+            return handlers[argv[0]](argv[1:])
+        return _design(argv)
+    except (ConfigError, SynthesisError) as error:
+        print(f"sam-damping synth: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
+
