@@ -81,10 +81,10 @@ class DiscreteLowPassFilter(LeafSystem):
 
     Input port ``u`` (size), output port ``y`` (size) = the state x[k], held over the period.
     Numeric parameter: [tau] [s]; the period [s] is structure (a constructor argument).
-    The update at t_k (k >= 1; the first one is at t_1 = period, so x[0] is the initial state)
-    reads the input held at that instant. Connected to the sampled IMU, whose update at the
-    same instant has not been seen yet, that is the sample w[k-1], so after the update the
-    output is x[k] = a x[k-1] + (1 - a) w[k-1]: the exact discretisation, with no extra delay.
+    The update at t_k = k period (k = 0, 1, ...) reads the input u(t_k) and sets the state to
+    x[k+1] = a x[k] + (1 - a) u(t_k), the continuous filter's value at t_{k+1} when its input
+    is held at u(t_k) over the period. (Another sampled system updating at the same instant,
+    such as the IMU, is seen with its value from before that instant, as always in Drake.)
     """
 
     def __init__(self, size: int = 1, tau: float = 1.0, period: float = 1.0 / 400.0):
@@ -97,7 +97,7 @@ class DiscreteLowPassFilter(LeafSystem):
         state_index = self.DeclareDiscreteState(self._size)
         self.input_port = self.DeclareVectorInputPort("u", self._size)
         self.output_port = self.DeclareStateOutputPort("y", state_index)
-        self.DeclarePeriodicDiscreteUpdateEvent(self.period, self.period, self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
 
     def _update(self, context, discrete_state):
         tau = context.get_numeric_parameter(0).GetAtIndex(0)
