@@ -123,9 +123,89 @@ def _sweep(argv: list[str]) -> int:
     return 0
 
 
+def _schedule(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="sam-damping synth schedule",
+        description="Gain schedule over the chain length l1: designs on an l1 grid (each with "
+                    "the model-rule cut-off at its l1), the table, and fixed (l1 = 6 m design) "
+                    "vs scheduled gains at the given chain lengths (cost, linear settling time).")
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="effort weight")
+    parser.add_argument("--l1-min", type=float, default=4.0, help="shortest chain [m] (4)")
+    parser.add_argument("--l1-max", type=float, default=10.0, help="longest chain [m] (10)")
+    parser.add_argument("--step", type=float, default=0.5, help="grid step [m] (0.5)")
+    parser.add_argument("--compare-l1", type=float, nargs="+", default=[4.0, 10.0],
+                        help="chain lengths of the fixed-vs-scheduled comparison [m]")
+    parser.add_argument("--output", metavar="FILE",
+                        help="write a gains file with the schedule table")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    from synthesis.planar import design_planar, sam_parameters
+    from synthesis.results import gains_record, save_gains
+    from synthesis.schedule import compare_fixed_and_scheduled, design_schedule, l1_grid
+
+    schedule, _ = design_schedule(args.sigma, l1_grid(args.l1_min, args.l1_max, args.step))
+    nominal = design_planar(args.sigma, sam_parameters(l1=6.0))
+    rows = compare_fixed_and_scheduled(schedule, (nominal.Kv, nominal.Kw), args.compare_l1)
+    if args.output:
+        save_gains(args.output, gains_record(nominal.to_dict(), schedule.table()))
+    if args.json:
+        print(json.dumps({"sigma": args.sigma, "schedule": schedule.table(),
+                          "cost": schedule.cost.tolist(), "comparison": rows}))
+        return 0
+    print(f"gain schedule, sigma = {args.sigma:g}")
+    print(f"{'l1 [m]':>7} {'Kv':>9} {'Kw':>9} {'cutoff_hz':>10} {'cost':>10}")
+    for l1, Kv, Kw, cutoff, cost in zip(schedule.l1, schedule.Kv, schedule.Kw,
+                                        schedule.cutoff_hz, schedule.cost, strict=True):
+        print(f"{l1:7.2f} {Kv:9.4f} {Kw:9.4f} {cutoff:10.4f} {cost:10.5f}")
+    print("\nfixed (l1 = 6 m design) vs scheduled gains, linearised closed loop, 5 deg swing")
+    print(f"{'l1 [m]':>7} {'fixed cost':>11} {'sched cost':>11} {'fixed T_s [s]':>14} "
+          f"{'sched T_s [s]':>14}")
+    for row in rows:
+        print(f"{row['l1']:7.2f} {row['fixed_cost']:11.5f} {row['scheduled_cost']:11.5f} "
+              f"{row['fixed_settling_s']:14.2f} {row['scheduled_settling_s']:14.2f}")
+    if args.output:
+        print(f"wrote {args.output}")
+    return 0
+
+
+def _discrete(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="sam-damping synth discrete",
+        description="Design on the sampled loop (plant held by a zero-order hold, discrete "
+                    "filter a = exp(-h/tau), exact sampled-data cost) and compare gains and "
+                    "cost with the continuous design.")
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="effort weight")
+    parser.add_argument("--rates-hz", type=float, nargs="+", default=[400.0, 50.0],
+                        help="controller rates [Hz] (400 50)")
+    parser.add_argument("--delay-samples", type=int, choices=(0, 1), default=0,
+                        help="1: the law uses the previous sample (one period of latency)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_plant_options(parser)
+    args = parser.parse_args(argv)
+    from synthesis.discrete import discrete_comparison
+
+    rows = discrete_comparison(args.sigma, args.rates_hz, _params(args), args.cutoff_hz,
+                               delay_samples=args.delay_samples)
+    if args.json:
+        print(json.dumps({"sigma": args.sigma, "delay_samples": args.delay_samples,
+                          "designs": [{k: (None if v == float("inf") else v)
+                                       for k, v in row.items()} for row in rows]}))
+        return 0
+    print(f"sigma = {args.sigma:g}, delay = {args.delay_samples} sample(s)")
+    print(f"{'rate [Hz]':>10} {'Kv':>9} {'Kw':>9} {'cost':>10} {'dKv':>8} {'dKw':>8} "
+          f"{'dcost':>8} {'cont. gains cost':>17}")
+    for row in rows:
+        rate = "continuous" if row["rate_hz"] == float("inf") else f"{row['rate_hz']:g}"
+        changes = (f"{row['Kv_change']:8.2%} {row['Kw_change']:8.2%} {row['cost_change']:8.2%}"
+                   if "Kv_change" in row else f"{'':8} {'':8} {'':8}")
+        print(f"{rate:>10} {row['Kv']:9.4f} {row['Kw']:9.4f} {row['cost']:10.5f} {changes} "
+              f"{row['continuous_gains_cost']:17.5f}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    handlers = {"sweep": _sweep}
+    handlers = {"sweep": _sweep, "schedule": _schedule, "discrete": _discrete}
     try:
         if argv and argv[0] in handlers:
             return handlers[argv[0]](argv[1:])
