@@ -120,3 +120,36 @@ def spec_planar_matrices(m1: float, m2: float, l1: float, l2: float, g: float, t
         [0.0, 0.0],
     ])
     return A, B, planar_measurement_matrix(l1, l2)
+
+
+def linearize_sam(params: SamParameters | None = None) -> LinearModel:
+    """(A, B, C) of the 3-D plant about the hanging rest position, from Drake's Linearize.
+
+    X = the MultibodyPlant state [q (6); v (6)] (drake_systems.sam_plant.STATE_NAMES),
+    U = the propeller wrench [F (N, 3); T (N m, 3)] in B, Y = w_WB_B [rad/s] (what the gyro
+    measures). The disturbance input is held at zero.
+    """
+    from drake_systems.sam_plant import STATE_NAMES, WRENCH_NAMES, make_sam_plant
+
+    sam = make_sam_plant(params)
+    diagram = sam.diagram
+    context = diagram.CreateDefaultContext()
+    diagram.GetInputPort("propeller_wrench_B").FixValue(context, np.zeros(6))
+    diagram.GetInputPort("disturbance_wrench_B").FixValue(context, np.zeros(6))
+    linear = Linearize(diagram, context,
+                       input_port_index=diagram.GetInputPort("propeller_wrench_B").get_index(),
+                       output_port_index=diagram.GetOutputPort("w_WB_B").get_index())
+    return LinearModel(A=linear.A(), B=linear.B(), C=linear.C(), state_names=STATE_NAMES,
+                       input_names=WRENCH_NAMES, output_names=("wx", "wy", "wz"),
+                       tau=float("nan"))
+
+
+def oscillation_frequencies_hz(A: np.ndarray, *, tolerance: float = 1e-9) -> np.ndarray:
+    """Distinct natural frequencies |Im(lambda)| / (2 pi) [Hz] of A's oscillatory modes."""
+    eigenvalues = np.linalg.eigvals(A)
+    frequencies = np.sort(np.abs(eigenvalues.imag[eigenvalues.imag > tolerance])) / (2 * np.pi)
+    distinct: list[float] = []
+    for f in frequencies:
+        if not distinct or f - distinct[-1] > 1e-6 * max(f, 1.0):
+            distinct.append(float(f))
+    return np.array(distinct)
