@@ -203,9 +203,42 @@ def _discrete(argv: list[str]) -> int:
     return 0
 
 
+def _robust(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(
+        prog="sam-damping synth robust",
+        description="One fixed (Kv, Kw) minimising a common-P guaranteed cost over l1 in 4..10 m "
+                    "and the platform mass with and without payload; compared (worst-case true "
+                    "cost on a dense grid) with the l1 = 6 m design and the gain schedule.")
+    parser.add_argument("--sigma", type=float, default=DEFAULT_SIGMA, help="effort weight")
+    parser.add_argument("--payload-kg", type=float, default=10.0, help="payload mass [kg] (10)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args(argv)
+    from synthesis.robust import robust_comparison
+
+    report = robust_comparison(args.sigma, payload_kg=args.payload_kg)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"sigma = {args.sigma:g}, payload {args.payload_kg:g} kg, design points l1 = "
+          f"{report['design_l1']} m x m2 in {{55, {55 + args.payload_kg:g}}} kg")
+    print(f"{'gains':>10} {'Kv':>9} {'Kw':>9} {'guaranteed bound':>17} {'worst true cost':>16}")
+    for name in ("robust", "nominal"):
+        entry = report[name]
+        print(f"{name:>10} {entry['Kv']:9.4f} {entry['Kw']:9.4f} {entry['bound']:17.4f} "
+              f"{report['worst_case_cost'][name]:16.5f}")
+    print(f"{'schedule':>10} {'(l1)':>9} {'(l1)':>9} {'':>17} "
+          f"{report['worst_case_cost']['schedule']:16.5f}")
+    violation = report["max_certificate_violation"]
+    print(f"largest eigenvalue of the robust certificate's Lyapunov inequality on the check "
+          f"grid: {violation:.3g} ({violation / report['robust']['bound']:.1e} of the bound; "
+          "<= 0 certifies, the design points are checked to 1e-6 relative)")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    handlers = {"sweep": _sweep, "schedule": _schedule, "discrete": _discrete}
+    handlers = {"sweep": _sweep, "schedule": _schedule, "discrete": _discrete,
+                "robust": _robust}
     try:
         if argv and argv[0] in handlers:
             return handlers[argv[0]](argv[1:])

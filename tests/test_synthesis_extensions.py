@@ -142,3 +142,36 @@ def test_discrete_design_is_optimal_on_the_sampled_loop(nominal, rate_hz, delay)
     assert result.cost <= continuous_gains_cost * (1 + 1e-9)
     assert result.direct_cost >= result.cost * (1 - 1e-4)
     assert np.max(np.abs(result.closed_loop_poles)) < 1.0
+
+
+def test_robust_design_certificate_bounds_every_plant():
+    """Common-P design over l1 in {4, 10} m: the certificate satisfies the Lyapunov
+    inequality at both plants, so its trace bounds both true costs, and the robust gains'
+    bound is no higher than that of the l1 = 6 m gains."""
+    from synthesis.robust import certificate_violation, guaranteed_cost, plant_points, robust_design
+
+    nominal = design_planar(SIGMA)
+    points = plant_points((4.0, 10.0), payload_kg=0.0)
+    result = robust_design(SIGMA, points, nominal.result.K)
+    Q, R = planar_weights(SIGMA)
+    for point in points:
+        assert certificate_violation(point, Q, R, result.K, result.P) <= 1e-6 * result.bound
+        true_cost, _ = lyapunov_cost(point.model.A, point.model.B, point.model.C, Q, R, result.K)
+        assert true_cost <= result.bound * (1 + 1e-6)
+    nominal_bound, _ = guaranteed_cost(points, Q, R, nominal.result.K)
+    assert result.bound <= nominal_bound * (1 + 1e-6)
+
+
+@pytest.mark.slow
+def test_robust_comparison_over_chain_length_and_payload():
+    """Full comparison (dense l1 grid, with and without payload): each gain choice keeps every
+    plant stable; the schedule's worst case is no worse than the fixed 6 m gains'."""
+    from synthesis.robust import robust_comparison
+
+    report = robust_comparison(SIGMA, check_l1=np.arange(4.0, 10.01, 1.0))
+    worst = report["worst_case_cost"]
+    assert all(np.isfinite(value) for value in worst.values())
+    assert worst["schedule"] <= worst["nominal"]
+    assert report["robust"]["bound"] <= report["nominal"]["bound"]
+    assert report["robust"]["bound"] >= max(row["robust"] for row in report["points"]
+                                            if row["l1"] in report["design_l1"]) * (1 - 1e-6)
