@@ -173,6 +173,32 @@ int sam_controller_get(const SamControllerState *s, unsigned int vr, double *val
     }
 }
 
+int sam_controller_get_values(const SamControllerState *s, const unsigned int vr[], size_t n,
+                              double values[], int fmi_version, unsigned int *bad_vr) {
+    double u[6];
+    int have_outputs = 0;
+    char unused[8];
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const SamVariableKind kind = sam_controller_kind(vr[i], fmi_version);
+        if (kind == SAM_KIND_UNKNOWN) {
+            *bad_vr = vr[i];
+            return 1;
+        }
+        if (kind == SAM_KIND_OUTPUT) {
+            if (!have_outputs) {
+                sam_controller_outputs(s, u);
+                have_outputs = 1;
+            }
+            values[i] = u[vr[i] - SAM_VR_F_X];
+        } else if (sam_controller_get(s, vr[i], &values[i], unused, sizeof(unused))) {
+            *bad_vr = vr[i];
+            return 1;
+        }
+    }
+    return 0;
+}
+
 static int reject(char *message, size_t message_size, const char *name, double value,
                   const char *rule) {
     snprintf(message, message_size, "%s = %.17g is not allowed: %s", name, value, rule);

@@ -101,6 +101,13 @@ int sam_controller_get(const SamControllerState *s, unsigned int vr, double *val
                        char *message, size_t message_size);
 
 /*
+ * Values of n variables, the outputs evaluated at most once. Returns 0, or 1 with the first
+ * value reference that is not a variable of this FMU (for `fmi_version`) in *bad_vr.
+ */
+int sam_controller_get_values(const SamControllerState *s, const unsigned int vr[], size_t n,
+                              double values[], int fmi_version, unsigned int *bad_vr);
+
+/*
  * Set an input or a parameter after checking its value. Returns 0, or 1 with the reason in
  * `message`; then nothing changed. `initializing` != 0 lets w_lp_start_* also set the filter
  * state (before the first step); the wrapper decides which kinds may be set when.

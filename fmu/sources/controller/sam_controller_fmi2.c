@@ -199,19 +199,15 @@ fmi2Status fmi2Reset(fmi2Component c) {
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
     Instance *instance = (Instance *)c;
-    char message[256];
-    size_t i;
+    unsigned int bad = 0;
     if (instance == NULL) return fmi2Error;
     if (nvr > 0 && (vr == NULL || value == NULL)) {
         LOG_ERROR(instance, "fmi2GetReal: NULL array");
         return fmi2Error;
     }
-    for (i = 0; i < nvr; i++) {
-        if (sam_controller_kind(vr[i], 2) == SAM_KIND_UNKNOWN ||
-            sam_controller_get(&instance->state, vr[i], &value[i], message, sizeof(message))) {
-            LOG_ERROR(instance, "fmi2GetReal: unknown value reference %u", vr[i]);
-            return fmi2Error;
-        }
+    if (sam_controller_get_values(&instance->state, vr, nvr, value, 2, &bad)) {
+        LOG_ERROR(instance, "fmi2GetReal: unknown value reference %u", bad);
+        return fmi2Error;
     }
     return fmi2OK;
 }

@@ -203,8 +203,7 @@ fmi3Status fmi3Reset(fmi3Instance instance) {
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues) {
     Instance *self = (Instance *)instance;
-    char message[256];
-    size_t i;
+    unsigned int bad = 0;
     if (self == NULL) return fmi3Error;
     if (nValues != nValueReferences) {
         LOG_ERROR(self, "fmi3GetFloat64: nValues = %lu but every variable is a scalar and "
@@ -216,13 +215,10 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
         LOG_ERROR(self, "fmi3GetFloat64: NULL array");
         return fmi3Error;
     }
-    for (i = 0; i < nValueReferences; i++) {
-        if (sam_controller_kind(valueReferences[i], 3) == SAM_KIND_UNKNOWN ||
-            sam_controller_get(&self->state, valueReferences[i], &values[i], message,
-                               sizeof(message))) {
-            LOG_ERROR(self, "fmi3GetFloat64: unknown value reference %u", valueReferences[i]);
-            return fmi3Error;
-        }
+    if (sam_controller_get_values(&self->state, valueReferences, nValueReferences, values, 3,
+                                  &bad)) {
+        LOG_ERROR(self, "fmi3GetFloat64: unknown value reference %u", bad);
+        return fmi3Error;
     }
     return fmi3OK;
 }
