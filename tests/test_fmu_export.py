@@ -11,6 +11,7 @@ import ctypes
 import math
 import shutil
 import subprocess
+import sys
 import zipfile
 from pathlib import Path
 
@@ -223,8 +224,8 @@ def test_fmpy_validation_reports_no_problem(fmus, fmi_version):
 @pytest.mark.parametrize("fmi_version", [2, 3])
 def test_fmpy_validate_command_reports_no_problem(fmus, fmi_version):
     """The `fmpy validate` command line (what an integrator runs) is satisfied too."""
-    result = subprocess.run(["fmpy", "validate", str(fmus[fmi_version])], capture_output=True,
-                            text=True, timeout=120)
+    command = [sys.executable, "-m", "fmpy", "validate", str(fmus[fmi_version])]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "no problems found" in result.stdout.lower(), result.stdout
 
