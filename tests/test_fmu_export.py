@@ -483,3 +483,20 @@ def test_build_fmu_checks_the_model_description(tmp_path):
     with pytest.raises(FmuBuildError, match="compiling"):
         build_fmu("other", [broken], xml, 2, tmp_path / "m.fmu", windows=False)
     assert not (tmp_path / "m.fmu").exists()
+
+
+def test_build_description_lists_sources_and_definitions_and_fits_the_schema(tmp_path):
+    from fmpy.model_description import read_build_description
+
+    from fmu.packaging import build_description_xml
+
+    path = tmp_path / "buildDescription.xml"
+    path.write_text(build_description_xml("crane", ["crane.c", "common.c"],
+                                          {"RATE_HZ": "400", "WITH_LOG": None}))
+    (configuration,) = read_build_description(str(path), validate=True)
+    assert configuration.modelIdentifier == "crane"
+    (file_set,) = configuration.sourceFileSets
+    assert file_set.sourceFiles == ["crane.c", "common.c"]
+    assert [(d.name, d.value) for d in file_set.preprocessorDefinitions] == [
+        ("RATE_HZ", "400"), ("WITH_LOG", None)]
+    assert file_set.includeDirectories == ["."]
