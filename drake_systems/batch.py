@@ -48,15 +48,23 @@ and the platform's tilt from the vertical [deg].
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
+from drake_systems._batch_lanes import (
+    LANES,
+    N_ROWS,
+    ROW_AUX,
+    ROW_PP,
+    ROW_U,
+    ROW_XD,
+    derivative_lanes,
+    trig_lanes,
+)
 from drake_systems.controllers import DampingGains
 from drake_systems.imu import _NOISE_BLOCK, gyro_noise_sigma
 from drake_systems.parameters import SamParameters
-
 
 # Layout of one case's parameter vector.
 PARAMETER_NAMES = (
@@ -586,3 +594,143 @@ def simulate_case(P, x_initial, noise, n_steps, threshold_deg, final_window, res
     result[6] = energy_force
     result[7] = energy_torque
     result[8] = end_step * h
+
+
+# ----------------------------------------------------------------------------------------
+# The fast path: LANES cases in lockstep on the generated straight-line plant.
+
+@njit(cache=True, error_model="numpy")
+def simulate_lanes(P, x_initial, noise, n_steps, threshold_deg, final_window, result):
+    """simulate_case for up to LANES cases at once (the same closed loop and verdicts).
+
+    P (n, N_PARAMETERS), x_initial (n, 12), noise (n, >= n_steps + 1, 3), result
+    (n, N_RESULTS), n <= LANES; every case takes n_steps steps of its own period P[:, 22].
+    """
+    n = P.shape[0]
+    B = np.zeros(N_ROWS * LANES)
+    x = np.zeros((12, LANES))
+    k1 = np.zeros((12, LANES))
+    k2 = np.zeros((12, LANES))
+    held = np.zeros((4, LANES))  # held IMU sample: w (3), yaw
+    filt = np.zeros((3, LANES))
+    u = np.zeros(6)
+    h = np.empty(LANES)
+    a = np.empty(LANES)
+    bias = np.zeros((3, LANES))
+    for lane in range(LANES):
+        case = lane if lane < n else 0  # unused lanes repeat case 0 and are ignored
+        for i in range(12):
+            B[(ROW_PP + i) * LANES + lane] = P[case, i]
+            x[i, lane] = x_initial[case, i]
+        h[lane] = P[case, 22]
+        a[lane] = P[case, 21]
+        for i in range(3):
+            bias[i, lane] = P[case, 23 + i]
+    cos_threshold = math.cos(math.radians(threshold_deg))
+    cos_singular = math.cos(math.radians(85.0))
+    first_final = np.empty(LANES, dtype=np.int64)
+    last_above = np.full(LANES, -1, dtype=np.int64)
+    min_cos = np.ones(LANES)
+    min_cos_final = np.ones(LANES)
+    peak_force2 = np.zeros(LANES)
+    peak_torque2 = np.zeros(LANES)
+    energy_force = np.zeros(LANES)
+    energy_torque = np.zeros(LANES)
+    end_step = np.full(LANES, n_steps, dtype=np.int64)
+    alive = np.zeros(LANES, dtype=np.bool_)
+    for lane in range(n):
+        alive[lane] = True
+        first_final[lane] = max(0, n_steps - int(round(final_window / h[lane])))
+    n_alive = n
+    for k in range(n_steps + 1):
+        # Discrete updates at t_k: wrench from the held sample, then the filter.
+        for lane in range(LANES):
+            case = lane if lane < n else 0
+            _wrench(held[0, lane], held[1, lane], held[2, lane], filt[0, lane],
+                    filt[1, lane], filt[2, lane], held[3, lane], P[case], u)
+            for i in range(6):
+                B[(ROW_U + i) * LANES + lane] = u[i]
+            for i in range(3):
+                filt[i, lane] = a[lane] * filt[i, lane] + (1.0 - a[lane]) * held[i, lane]
+            if alive[lane] and k < n_steps:
+                force2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2]
+                torque2 = u[3] * u[3] + u[4] * u[4] + u[5] * u[5]
+                peak_force2[lane] = max(peak_force2[lane], force2)
+                peak_torque2[lane] = max(peak_torque2[lane], torque2)
+                energy_force[lane] += h[lane] * force2
+                energy_torque[lane] += h[lane] * torque2
+        # Stage 1 at x(t_k); its kinematics give the IMU sample of t_k and the swing.
+        for i in range(12):
+            for lane in range(LANES):
+                B[i * LANES + lane] = x[i, lane]
+        trig_lanes(B)
+        derivative_lanes(B)
+        for lane in range(LANES):
+            held[0, lane] = B[ROW_AUX * LANES + lane] + bias[0, lane]
+            held[1, lane] = B[(ROW_AUX + 1) * LANES + lane] + bias[1, lane]
+            held[2, lane] = B[(ROW_AUX + 2) * LANES + lane] + bias[2, lane]
+            if lane < n and k < noise.shape[1]:
+                held[0, lane] += noise[lane, k, 0]
+                held[1, lane] += noise[lane, k, 1]
+                held[2, lane] += noise[lane, k, 2]
+            held[3, lane] = math.atan2(B[(ROW_AUX + 3) * LANES + lane],
+                                       B[(ROW_AUX + 4) * LANES + lane])
+            if not alive[lane]:
+                continue
+            c = min(B[(ROW_AUX + 5) * LANES + lane], B[(ROW_AUX + 6) * LANES + lane])
+            finite = True
+            for i in range(12):
+                if not math.isfinite(x[i, lane]):
+                    finite = False
+            if not finite or c < 0.0 or B[(ROW_AUX + 7) * LANES + lane] < cos_singular:
+                alive[lane] = False
+                end_step[lane] = k
+                n_alive -= 1
+                continue
+            if c < min_cos[lane]:
+                min_cos[lane] = c
+            if c < cos_threshold:
+                last_above[lane] = k
+            if k >= first_final[lane] and c < min_cos_final[lane]:
+                min_cos_final[lane] = c
+        if k == n_steps or n_alive == 0:
+            break
+        for i in range(12):
+            for lane in range(LANES):
+                k1[i, lane] = B[(ROW_XD + i) * LANES + lane]
+                B[i * LANES + lane] = x[i, lane] + 0.5 * h[lane] * k1[i, lane]
+        trig_lanes(B)
+        derivative_lanes(B)
+        for i in range(12):
+            for lane in range(LANES):
+                k2[i, lane] = B[(ROW_XD + i) * LANES + lane]
+                B[i * LANES + lane] = x[i, lane] + h[lane] * (2.0 * k2[i, lane] - k1[i, lane])
+        trig_lanes(B)
+        derivative_lanes(B)
+        for i in range(12):
+            for lane in range(LANES):
+                if alive[lane]:
+                    x[i, lane] = x[i, lane] + h[lane] * (
+                        k1[i, lane] / 6.0 + 2.0 * k2[i, lane] / 3.0
+                        + B[(ROW_XD + i) * LANES + lane] / 6.0)
+                else:  # a diverged lane rests at zero so that it stays finite
+                    x[i, lane] = 0.0
+    for lane in range(n):
+        if alive[lane]:
+            status = CONVERGED if min_cos_final[lane] >= cos_threshold else NOT_SETTLED
+        else:
+            status = DIVERGED
+        result[lane, 0] = status
+        if status == DIVERGED or last_above[lane] >= n_steps:
+            result[lane, 1] = math.nan
+        elif last_above[lane] < 0:
+            result[lane, 1] = 0.0
+        else:
+            result[lane, 1] = (last_above[lane] + 1) * h[lane]
+        result[lane, 2] = math.degrees(math.acos(min(1.0, min_cos_final[lane])))
+        result[lane, 3] = math.degrees(math.acos(min(1.0, min_cos[lane])))
+        result[lane, 4] = math.sqrt(peak_force2[lane])
+        result[lane, 5] = math.sqrt(peak_torque2[lane])
+        result[lane, 6] = energy_force[lane]
+        result[lane, 7] = energy_torque[lane]
+        result[lane, 8] = end_step[lane] * h[lane]
