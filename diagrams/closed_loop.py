@@ -11,6 +11,11 @@
 ("plant", "imu", "low_pass_filter", "controller", "push") and loggers for the plant state,
 the IMU output, the filter state, the wrench, the platform pose and spatial velocity.
 `simulate(closed_loop)` runs it, watching for non-finite values.
+
+Loggers sample at the IMU period by default. A logger's sample at t_k is taken before the
+sampled systems' updates of that instant (Drake publishes at the end of a step, updates at
+the start of the next), so a held signal logged at t_k is the value held over
+[t_{k-1}, t_k): for the wrench, the one that acted during that period.
 """
 
 from __future__ import annotations
