@@ -39,8 +39,11 @@ Per-case verdict, from the swing angle sampled at t_k (k = 0..N): the larger of 
 and the platform's tilt from the vertical [deg].
   - settling time: the first t_k after which the swing stays below `threshold_deg` [s];
   - converged: the swing stays below the threshold over the final `final_window` [s];
-  - diverged: a non-finite state, a swing above 90 deg or joint2's pitch beyond 85 deg (the
-    chart's singularity); the run stops there and records the time;
+  - not settled: stable so far, but the swing is above the threshold in the final window;
+  - diverged: a non-finite state or a swing beyond TURNED_OVER_DEG (the platform turned over);
+  - chart limit: joint2's pitch beyond CHART_LIMIT_DEG, where the plant's roll-pitch-yaw chart
+    (Drake's BallRpyJoint) turns singular: the model cannot go on, which says nothing about
+    the physical system; such a run stops there and records the time, as a diverged one;
   - peak |F| [N], peak |T| [N m], control energy sum h |F|^2 [N^2 s] and sum h |T|^2
     [N^2 m^2 s] (exact for the held wrench), final swing amplitude [deg].
 """
@@ -78,13 +81,15 @@ _P = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 
 # Layout of one case's result vector.
 RESULT_NAMES = (
-    "status",  # 0 converged, 1 not settled (stable but above threshold at the end), 2 diverged
+    "status",  # index into STATUS_NAMES
     "settling_time_s", "final_swing_deg", "max_swing_deg", "peak_force_N", "peak_torque_Nm",
     "force_energy_N2s", "torque_energy_N2m2s", "end_time_s",
 )
 N_RESULTS = len(RESULT_NAMES)
-CONVERGED, NOT_SETTLED, DIVERGED = 0, 1, 2
-STATUS_NAMES = ("converged", "not_settled", "diverged")
+CONVERGED, NOT_SETTLED, DIVERGED, CHART_LIMIT = 0, 1, 2, 3
+STATUS_NAMES = ("converged", "not_settled", "diverged", "chart_limit")
+TURNED_OVER_DEG = 170.0  # a swing beyond this counts as diverged (the platform turned over)
+CHART_LIMIT_DEG = 85.0  # |joint2 pitch| beyond this: the roll-pitch-yaw chart's singular zone
 
 
 def parameter_vector(plant: SamParameters, gains: DampingGains, tau: float, rate_hz: float,
@@ -507,7 +512,8 @@ def simulate_case(P, x_initial, noise, n_steps, threshold_deg, final_window, res
     f1 = 0.0
     f2 = 0.0
     cos_threshold = math.cos(math.radians(threshold_deg))
-    cos_singular = math.cos(math.radians(85.0))
+    cos_singular = math.cos(math.radians(CHART_LIMIT_DEG))
+    cos_over = math.cos(math.radians(TURNED_OVER_DEG))
     first_final = n_steps - int(round(final_window / h))
     if first_final < 0:
         first_final = 0
@@ -538,8 +544,11 @@ def simulate_case(P, x_initial, noise, n_steps, threshold_deg, final_window, res
         for i in range(12):
             if not math.isfinite(x[i]):
                 finite = False
-        if not finite or c < 0.0 or kin[37] < cos_singular:
+        if not finite or c < cos_over:
             status = DIVERGED
+        elif kin[37] < cos_singular:
+            status = CHART_LIMIT
+        if status >= DIVERGED:
             end_step = k
             break
         if c < min_cos:
@@ -576,10 +585,10 @@ def simulate_case(P, x_initial, noise, n_steps, threshold_deg, final_window, res
         _derivative(stage, u, P, kin, Jw, Jv, JB, M, rhs, k3, w_B_B)
         for i in range(12):
             x[i] = x[i] + h * (k1[i] / 6.0 + 2.0 * k2[i] / 3.0 + k3[i] / 6.0)
-    if status != DIVERGED:
+    if status < DIVERGED:
         status = CONVERGED if min_cos_final >= cos_threshold else NOT_SETTLED
     result[0] = status
-    if status == DIVERGED:
+    if status >= DIVERGED:
         result[1] = math.nan
     elif last_above < 0:
         result[1] = 0.0
@@ -627,8 +636,10 @@ def simulate_lanes(P, x_initial, noise, n_steps, threshold_deg, final_window, re
         for i in range(3):
             bias[i, lane] = P[case, 23 + i]
     cos_threshold = math.cos(math.radians(threshold_deg))
-    cos_singular = math.cos(math.radians(85.0))
+    cos_singular = math.cos(math.radians(CHART_LIMIT_DEG))
+    cos_over = math.cos(math.radians(TURNED_OVER_DEG))
     first_final = np.empty(LANES, dtype=np.int64)
+    stopped = np.zeros(LANES, dtype=np.int64)
     last_above = np.full(LANES, -1, dtype=np.int64)
     min_cos = np.ones(LANES)
     min_cos_final = np.ones(LANES)
@@ -682,7 +693,11 @@ def simulate_lanes(P, x_initial, noise, n_steps, threshold_deg, final_window, re
             for i in range(12):
                 if not math.isfinite(x[i, lane]):
                     finite = False
-            if not finite or c < 0.0 or B[(ROW_AUX + 7) * LANES + lane] < cos_singular:
+            if not finite or c < cos_over:
+                stopped[lane] = DIVERGED
+            elif B[(ROW_AUX + 7) * LANES + lane] < cos_singular:
+                stopped[lane] = CHART_LIMIT
+            if stopped[lane] != 0:
                 alive[lane] = False
                 end_step[lane] = k
                 n_alive -= 1
@@ -719,9 +734,9 @@ def simulate_lanes(P, x_initial, noise, n_steps, threshold_deg, final_window, re
         if alive[lane]:
             status = CONVERGED if min_cos_final[lane] >= cos_threshold else NOT_SETTLED
         else:
-            status = DIVERGED
+            status = stopped[lane]
         result[lane, 0] = status
-        if status == DIVERGED or last_above[lane] >= n_steps:
+        if status >= DIVERGED or last_above[lane] >= n_steps:
             result[lane, 1] = math.nan
         elif last_above[lane] < 0:
             result[lane, 1] = 0.0
