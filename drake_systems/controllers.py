@@ -226,7 +226,15 @@ class DiscreteImuDampingController(LeafSystem):
         qw, qx, qy, qz = self.q_input.Eval(context)
         x = context.get_discrete_state(0).value()
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        discrete_state.get_mutable_vector(1).set_value(_damping_wrench_float(w, x, yaw, p))
+        u = _damping_wrench_float(w, x, yaw, p)
+        if not math.isfinite(u.sum()):
+            names = ("F_x", "F_y", "F_z", "T_x", "T_y", "T_z")
+            bad = ", ".join(n for n, value in zip(names, u, strict=True)
+                            if not math.isfinite(value))
+            raise RuntimeError(
+                f"{self.get_name()}: non-finite wrench {bad} at t = {context.get_time():.6g} s "
+                f"from the IMU sample w_WB_B = {list(w)} rad/s and filter state {list(x)}")
+        discrete_state.get_mutable_vector(1).set_value(u)
         discrete_state.get_mutable_vector(0).set_value(a * x + (1.0 - a) * w)
 
 
