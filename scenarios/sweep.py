@@ -577,6 +577,16 @@ def _prepare_out(out: Path, d: SweepDescription, engine: str, resume: bool) -> N
 # ----------------------------------------------------------------------------------------
 # Running.
 
+def chunk_order(n_chunks: int) -> list[int]:
+    """The order chunks run in: strided over the whole sweep (i * stride mod n, the stride
+    coprime with n near n / golden ratio), so that a sweep stopped part-way has sampled all
+    of it, not just its first grid rows. The results do not depend on it."""
+    stride = max(1, round(n_chunks / 1.618))
+    while math.gcd(stride, n_chunks) != 1:
+        stride += 1
+    return [(i * stride) % n_chunks for i in range(n_chunks)]
+
+
 def run_sweep(d: SweepDescription, out: Path, *, engine: str = "batch", workers: int | None = None,
               scheduler: str | None = None, resume: bool = False, max_chunks: int | None = None,
               progress: bool = True) -> dict:
@@ -585,7 +595,7 @@ def run_sweep(d: SweepDescription, out: Path, *, engine: str = "batch", workers:
     out.mkdir(parents=True, exist_ok=True)
     _prepare_out(out, d, engine, resume)
     done = finished_chunks(out)
-    todo = [c for c in range(d.n_chunks) if c not in done]
+    todo = [c for c in chunk_order(d.n_chunks) if c not in done]
     if max_chunks is not None:
         todo = todo[:max_chunks]
     done_cases = sum(min(d.chunk_size, d.n_cases - c * d.chunk_size) for c in done)
