@@ -172,8 +172,12 @@ class SamPlant:
         return self.plant.GetMyMutableContextFromRoot(root_context)
 
 
-def make_sam_plant(params: SamParameters | None = None) -> SamPlant:
+def make_sam_plant(params: SamParameters | None = None, crane_inputs: bool = False) -> SamPlant:
     """The 3-D SAM plant as a Diagram (all of it scalar-convertible).
+
+    With ``crane_inputs=True``: the plant of drake_systems/crane_plant.py instead, with a
+    moving suspension point (input ``a_WS_W``), a winch (``winch`` = [l1, l1_dot], a
+    prismatic ``chain_length`` joint) and the arm's wrench (``arm_wrench_B``) as inputs.
 
     Input ports (both in the platform frame B, at Bo, [F (N, 3); T (N m, 3)]):
       - ``propeller_wrench_B`` (6)
@@ -187,6 +191,9 @@ def make_sam_plant(params: SamParameters | None = None) -> SamPlant:
       - ``body_poses``, ``body_spatial_velocities``: the MultibodyPlant's, for visualisers
     """
     params = (params or SamParameters()).validate()
+    if crane_inputs:
+        from drake_systems.crane_plant import make_crane_sam_plant
+        return make_crane_sam_plant(params)
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("multibody_plant", add_sam_multibody_plant(params))
     platform = plant.GetBodyByName("platform")
@@ -226,6 +233,12 @@ def set_joint_angles(sam: SamPlant, root_context, *, joint1_xy=(0.0, 0.0), joint
                      joint2_rates=(0.0, 0.0, 0.0), hook_spin_rate: float = 0.0) -> None:
     """Set the plant's joint angles [rad] and rates [rad/s] in a root context (any root
     context that contains the plant)."""
+    if sam.plant.HasJointNamed("chain_length"):  # a plant with crane inputs
+        from drake_systems.crane_plant import set_crane_joint_angles
+        set_crane_joint_angles(sam, root_context, joint1_xy=joint1_xy, joint2_rpy=joint2_rpy,
+                               hook_spin=hook_spin, joint1_rates=joint1_rates,
+                               joint2_rates=joint2_rates, hook_spin_rate=hook_spin_rate)
+        return
     context = sam.get_mutable_plant_context(root_context)
     q = np.array([*joint1_xy, hook_spin, *joint2_rpy], dtype=float)
     v = np.array([*joint1_rates, hook_spin_rate, *joint2_rates], dtype=float)
