@@ -10,6 +10,8 @@ A file holds any subset of the sections below; what it leaves out keeps its defa
     [push]        impulse, direction_deg, start, duration
     [initial]     joint1_deg, joint2_deg, joint1_rate, joint2_rate
     [simulation]  duration, integrator, accuracy, max_step, log_period
+    [crane]       source (none|native|PATH.fmu), parameters, step_size (diagrams/crane_arm.py)
+    [arm]         source (none|native|PATH.fmu), parameters, step_size
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 
 import yaml
 
+from diagrams.crane_arm import ArmConfig, CraneConfig
 from drake_systems.controllers import DEFAULT_KV, DEFAULT_KW, DampingGains
 from drake_systems.low_pass_filter import check_cutoff_below_nyquist
 from drake_systems.parameters import (
@@ -167,6 +170,8 @@ class ClosedLoopConfig:
     push: PushConfig = field(default_factory=PushConfig)
     initial: InitialConfig = field(default_factory=InitialConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    crane: CraneConfig = field(default_factory=CraneConfig)  # see diagrams/crane_arm.py
+    arm: ArmConfig = field(default_factory=ArmConfig)  # see diagrams/crane_arm.py
 
     def validate(self) -> ClosedLoopConfig:
         self.plant.validate("plant")
@@ -175,6 +180,8 @@ class ClosedLoopConfig:
         self.push.validate("push")
         self.initial.validate("initial")
         self.simulation.validate("simulation")
+        self.crane.validate("crane")
+        self.arm.validate("arm")
         check_cutoff_below_nyquist(self.cutoff_hz(), self.imu.rate_hz, "controller.cutoff_hz")
         self.gains()
         return self
