@@ -35,6 +35,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from diagrams.config import ClosedLoopConfig
+from diagrams.crane_arm import add_crane_and_arm, plant_state_names_and_units, uses_crane_inputs
 from drake_systems.controllers import (
     DiscreteImuDampingController,
     IdealDampingController,
@@ -100,7 +101,8 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
     """Assemble the closed loop of `config` (validated here) into a Diagram."""
     config = (config or ClosedLoopConfig()).validate()
     builder = DiagramBuilder()
-    sam = make_sam_plant(config.plant)
+    crane_inputs = uses_crane_inputs(config)
+    sam = make_sam_plant(config.plant, crane_inputs=crane_inputs)
     plant = builder.AddNamedSystem("plant", sam.diagram)
     imu_config = config.imu
     period = 1.0 / imu_config.rate_hz
@@ -173,14 +175,18 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
         builder.Connect(port, logger.get_input_port())
         channels[name] = LogChannel(logger, tuple(f"{name}.{n}" for n in names), tuple(units))
 
-    log("state", plant.GetOutputPort("state"), STATE_NAMES, _STATE_UNITS)
+    state_names, state_units = (plant_state_names_and_units(sam) if crane_inputs
+                                else (STATE_NAMES, _STATE_UNITS))
+    log("state", plant.GetOutputPort("state"), state_names, state_units)
     log("imu_w", imu.GetOutputPort("w_WB_B"), ("wx", "wy", "wz"), ("rad/s",) * 3)
     log("imu_q", imu.GetOutputPort("q_WB"), ("qw", "qx", "qy", "qz"), ("1",) * 4)
     log("filter", filter_port, ("wx", "wy", "wz"), ("rad/s",) * 3)
     log("wrench", wrench_port, WRENCH_NAMES, _WRENCH_UNITS)
     log("disturbance", push.get_output_port(), WRENCH_NAMES, _WRENCH_UNITS)
+    # The crane and arm (native twin or FMU, diagrams/crane_arm.py) when configured.
+    extra = add_crane_and_arm(builder, config, sam, plant, log, period) if crane_inputs else {}
 
-    watch = builder.AddNamedSystem("finite_watch", FiniteWatch(40 * period))
+    watch = builder.AddNamedSystem("finite_watch", FiniteWatch(40 * period, state_names))
     builder.Connect(plant.GetOutputPort("state"), watch.state_input)
     builder.Connect(wrench_port, watch.wrench_input)
 
@@ -194,7 +200,7 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
                          "platform_spatial_velocity")
     diagram = builder.Build()
     diagram.set_name("sam_closed_loop")
-    systems = {"plant": plant, "imu": imu, "controller": controller, "push": push}
+    systems = {"plant": plant, "imu": imu, "controller": controller, "push": push, **extra}
     return ClosedLoop(diagram=diagram, sam=sam, config=config, systems=systems, logs=channels)
 
 
@@ -215,9 +221,10 @@ class FiniteWatch(LeafSystem):
     Input ports: ``state`` (size of STATE_NAMES) and ``wrench`` (6).
     """
 
-    def __init__(self, period: float):
+    def __init__(self, period: float, state_names: tuple[str, ...] = STATE_NAMES):
         super().__init__()
-        self.state_input = self.DeclareVectorInputPort("state", len(STATE_NAMES))
+        self._state_names = tuple(state_names)
+        self.state_input = self.DeclareVectorInputPort("state", len(self._state_names))
         self.wrench_input = self.DeclareVectorInputPort("wrench", 6)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._check)
 
@@ -226,7 +233,8 @@ class FiniteWatch(LeafSystem):
         wrench = self.wrench_input.Eval(context)
         if np.isfinite(state).all() and np.isfinite(wrench).all():
             return EventStatus.Succeeded()
-        bad = [f"plant state {STATE_NAMES[i]}" for i in np.flatnonzero(~np.isfinite(state))]
+        bad = [f"plant state {self._state_names[i]}"
+               for i in np.flatnonzero(~np.isfinite(state))]
         bad += [f"controller wrench {WRENCH_NAMES[i]}"
                 for i in np.flatnonzero(~np.isfinite(wrench))]
         return EventStatus.Failed(self, "non-finite " + ", ".join(bad))
