@@ -17,7 +17,6 @@ A file holds any subset of the sections below; what it leaves out keeps its defa
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import tomllib
 import typing
@@ -277,20 +276,24 @@ def load_config(path: str | Path) -> ClosedLoopConfig:
 
 
 def apply_gains_file(config: ClosedLoopConfig) -> None:
-    """Take Kv, Kw (and cutoff_hz, where present) from controller.gains_file, if one is set."""
+    """Take Kv, Kw and cutoff_hz from controller.gains_file (a synthesis result), if one is set.
+
+    The file's schema is synthesis.results'; a cut-off given as measured mode frequencies in
+    the configuration is kept.
+    """
     path = config.controller.gains_file
     if path is None:
         return
+    from synthesis.results import load_gains
+
     try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as error:
+        gains = load_gains(path)
+    except OSError as error:
         raise ConfigError(f"controller.gains_file = {path!r} cannot be read: {error}") from None
-    for key in ("Kv", "Kw"):
-        if key not in data:
-            raise ConfigError(f"controller.gains_file = {path!r} has no {key!r}")
-        setattr(config.controller, key, check_nonnegative(f"{path}: {key}", data[key]))
-    if data.get("cutoff_hz") is not None and config.controller.nu_slow_hz is None:
-        config.controller.cutoff_hz = check_positive(f"{path}: cutoff_hz", data["cutoff_hz"])
+    config.controller.Kv = gains["Kv"]
+    config.controller.Kw = gains["Kw"]
+    if gains.get("cutoff_hz") is not None and config.controller.nu_slow_hz is None:
+        config.controller.cutoff_hz = gains["cutoff_hz"]
 
 
 def config_to_dict(config) -> dict:

@@ -126,11 +126,12 @@ def damping_wrench(w_B, w_lp_B, yaw, p):
 
 def _damping_wrench_float(w_B, w_lp_B, yaw, p) -> np.ndarray:
     """damping_wrench for floats only, without the generic-scalar overhead (same equations)."""
-    Kv, Kw, l1, l2, k_yaw, d_yaw, yaw_ref, max_force, max_torque = p
-    wx, wy, wz = w_B
+    Kv, Kw, l1, l2, k_yaw, d_yaw, yaw_ref, max_force, max_torque = p.tolist()
+    wx, wy, wz = w_B.tolist() if isinstance(w_B, np.ndarray) else w_B
+    lx, ly = w_lp_B[0], w_lp_B[1]
     error = yaw - yaw_ref
     error = math.atan2(math.sin(error), math.cos(error))
-    u = np.array([Kv * (l2 * wy + l1 * w_lp_B[1]), -Kv * (l2 * wx + l1 * w_lp_B[0]), 0.0,
+    u = np.array([Kv * (l2 * wy + l1 * ly), -Kv * (l2 * wx + l1 * lx), 0.0,
                   -Kw * wx, -Kw * wy, -k_yaw * error - d_yaw * wz])
     for start, limit in ((0, max_force), (3, max_torque)):
         if limit < math.inf:
@@ -220,8 +221,7 @@ class DiscreteImuDampingController(LeafSystem):
 
     def _update(self, context, discrete_state):
         p = context.get_numeric_parameter(0).value()
-        tau = context.get_numeric_parameter(1).GetAtIndex(0)
-        a = math.exp(-self.period / tau)
+        a = math.exp(-self.period / context.get_numeric_parameter(1).GetAtIndex(0))
         w = self.w_input.Eval(context)
         qw, qx, qy, qz = self.q_input.Eval(context)
         x = context.get_discrete_state(0).value()
@@ -234,8 +234,8 @@ class DiscreteImuDampingController(LeafSystem):
             raise RuntimeError(
                 f"{self.get_name()}: non-finite wrench {bad} at t = {context.get_time():.6g} s "
                 f"from the IMU sample w_WB_B = {list(w)} rad/s and filter state {list(x)}")
-        discrete_state.get_mutable_vector(1).set_value(u)
-        discrete_state.get_mutable_vector(0).set_value(a * x + (1.0 - a) * w)
+        discrete_state.set_value(1, u)
+        discrete_state.set_value(0, a * x + (1.0 - a) * w)
 
 
 @TemplateSystem.define("IdealDampingController_", T_list=_SCALARS)

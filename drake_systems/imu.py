@@ -114,12 +114,14 @@ class SampledImu(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._sample)
 
     def _sample(self, context, discrete_state):
+        # On the hot path (every sample): plain calls, no temporaries beyond what is needed.
         k = round(context.get_time() * self.rate_hz)
-        R_WB = self.poses_input.Eval(context)[self._body_index].rotation()
-        w_WB_W = self.velocities_input.Eval(context)[self._body_index].rotational()
-        w = R_WB.matrix().T @ w_WB_W + self.bias + self.noise.sample(k)
-        discrete_state.get_mutable_vector(0).set_value(w)
-        discrete_state.get_mutable_vector(1).set_value(R_WB.ToQuaternion().wxyz())
+        i = self._body_index
+        R_WB = self.poses_input.Eval(context)[i].rotation()
+        w_WB_W = self.velocities_input.Eval(context)[i].rotational()
+        w = R_WB.matrix().T.dot(w_WB_W) + self.bias + self.noise.sample(k)
+        discrete_state.set_value(0, w)
+        discrete_state.set_value(1, R_WB.ToQuaternion().wxyz())
 
 
 @TemplateSystem.define("ContinuousImu_")

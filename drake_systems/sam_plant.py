@@ -66,10 +66,15 @@ POSE_NAMES = ("qw", "qx", "qy", "qz", "x", "y", "z")
 SPATIAL_VELOCITY_NAMES = ("wx", "wy", "wz", "vx", "vy", "vz")
 
 
-def add_sam_multibody_plant(params: SamParameters) -> MultibodyPlant:
-    """A finalised continuous MultibodyPlant of the SAM (see the module docstring)."""
+def add_sam_multibody_plant(params: SamParameters,
+                            plant: MultibodyPlant | None = None) -> MultibodyPlant:
+    """A finalised continuous MultibodyPlant of the SAM (see the module docstring).
+
+    Given a plant registered with a SceneGraph (AddMultibodyPlantSceneGraph), the bodies are
+    added to it with visual geometry (chain, hook, link 2, platform box) for visualisation.
+    """
     params.validate()
-    plant = MultibodyPlant(0.0)
+    plant = MultibodyPlant(0.0) if plant is None else plant
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.g])
     chain = plant.AddRigidBody("chain", SpatialInertia.Zero())
     axial = params.hook_axial_inertia / params.m1
@@ -90,8 +95,25 @@ def add_sam_multibody_plant(params: SamParameters) -> MultibodyPlant:
         FixedOffsetFrame("platform_top", platform.body_frame(), RigidTransform([0, 0, params.l2])))
     plant.AddJoint(BallRpyJoint("joint2", hook.body_frame(), platform_top,
                                 params.joint2_damping))
+    if plant.geometry_source_is_registered():
+        _add_visual_geometry(plant, params, chain, hook, platform)
     plant.Finalize()
     return plant
+
+
+def _add_visual_geometry(plant, params, chain, hook, platform) -> None:
+    from pydrake.geometry import Box, Cylinder, Sphere
+
+    steel, orange, blue = [0.3, 0.3, 0.3, 1.0], [0.95, 0.55, 0.1, 1.0], [0.2, 0.4, 0.8, 0.9]
+    plant.RegisterVisualGeometry(chain, RigidTransform([0, 0, -params.l1 / 2]),
+                                 Cylinder(0.02, params.l1), "chain", steel)
+    plant.RegisterVisualGeometry(hook, RigidTransform(), Sphere(0.12), "hook", orange)
+    plant.RegisterVisualGeometry(platform, RigidTransform([0, 0, params.l2 / 2]),
+                                 Cylinder(0.015, params.l2), "link2", steel)
+    size = params.platform
+    plant.RegisterVisualGeometry(platform, RigidTransform(),
+                                 Box(max(size.size_x, 0.05), max(size.size_y, 0.05),
+                                     max(size.size_z, 0.05)), "platform", blue)
 
 
 def _wrench_basis(body_index) -> list[PropellerInfo]:

@@ -12,6 +12,7 @@ SCENARIOS = {
     "crane_travel": "the crane moves the suspension point and stops; passive vs proposed",
     "arm_jerk": "jerky arm moves from t = 10 s; proposed vs ideal",
     "winch": "the chain length changes during the run; fixed vs scheduled gains",
+    "gain_schedule": "fixed vs scheduled gains in closed loop at l1 = 4 m and 10 m",
 }
 
 

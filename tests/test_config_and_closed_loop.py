@@ -56,7 +56,8 @@ def test_yaml_and_toml_give_the_same_configuration(tmp_path):
 
 
 def test_gains_file_sets_kv_kw_and_cutoff(tmp_path):
-    gains = _write(tmp_path, "gains.json", '{"Kv": 41.5, "Kw": 60.0, "cutoff_hz": 0.5}')
+    gains = _write(tmp_path, "gains.json", '{"format": "sam-damping-gains", "version": 1, '
+                                           '"Kv": 41.5, "Kw": 60.0, "cutoff_hz": 0.5}')
     config = load_config(_write(tmp_path, "c.toml", f"[controller]\ngains_file = '{gains}'\n"))
     assert (config.controller.Kv, config.controller.Kw, config.cutoff_hz()) == (41.5, 60.0, 0.5)
 
@@ -127,3 +128,15 @@ def test_a_non_finite_wrench_stops_the_run_saying_when_and_keeps_what_was_comput
     header = partial.read_text().splitlines()[0]
     assert header.startswith("time [s],state.joint1_x [rad]")
     assert len(partial.read_text().splitlines()) > 2
+
+
+def test_a_gains_file_from_synthesis_drives_the_closed_loop(tmp_path):
+    from synthesis.cli import main as synth
+
+    path = tmp_path / "gains.json"
+    assert synth(["--sigma", "2e-5", "--output", str(path)]) == 0
+    config = load_config(_write(tmp_path, "c.yaml", f"controller:\n  gains_file: {path}\n"))
+    assert 30.0 < config.controller.Kv < 60.0 and 30.0 < config.controller.Kw < 60.0
+    bad = _write(tmp_path, "bad.json", '{"Kv": 1.0}')
+    with pytest.raises(ConfigError, match="bad.json"):
+        load_config(_write(tmp_path, "d.yaml", f"controller:\n  gains_file: {bad}\n"))

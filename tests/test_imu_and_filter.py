@@ -6,11 +6,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import accurate_simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from scipy import signal
 
-from conftest import accurate_simulator
 from diagrams.closed_loop import build_closed_loop, simulate
 from diagrams.config import ClosedLoopConfig
 from drake_systems.imu import GyroNoise, SampledImu, gyro_noise_sigma

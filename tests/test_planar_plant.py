@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import accurate_simulator, point_mass_parameters
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from conftest import accurate_simulator, point_mass_parameters
 from diagrams.linearization import (
     linearize_planar,
     linearize_sam,

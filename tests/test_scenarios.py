@@ -79,3 +79,12 @@ def test_extreme_start_converges(tmp_path, capsys):
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["controller"]["all_swing_states_converged"] is True
     assert "every swing state converged" in capsys.readouterr().out
+
+
+def test_html_recording_is_self_contained(tmp_path):
+    assert push.main(["--duration", "2", "--controllers", "proposed", "--html",
+                      "--out", str(tmp_path)]) == 0
+    html = (tmp_path / "push.html").read_text()
+    assert "<html" in html.lower() and "animation" in html
+    # The viewer's code is inlined: no script is loaded from elsewhere.
+    assert '<script src="http' not in html and "<script src='http" not in html
