@@ -180,7 +180,7 @@ def _grid_axis(name: str, spec) -> list[float]:
     else:
         unknown = keys - {"values", "start", "stop", "step"}
         if unknown:
-            raise ConfigError(f"unknown key {where}.{sorted(unknown)[0]!r}; allowed: start, "
+            raise ConfigError(f"unknown key '{where}.{sorted(unknown)[0]}'; allowed: start, "
                               "stop, step or values")
         raise ConfigError(f"{where}: give either start, stop and step, or values")
     if not values:
@@ -204,7 +204,7 @@ def _random_axis(name: str, spec) -> dict:
     if keys != allowed[kind]:
         extra = keys - allowed[kind]
         if extra:
-            raise ConfigError(f"unknown key {where}.{sorted(extra)[0]!r}; a {kind} "
+            raise ConfigError(f"unknown key '{where}.{sorted(extra)[0]}'; a {kind} "
                               f"distribution takes {', '.join(sorted(allowed[kind]))}")
         raise ConfigError(f"{where}: a {kind} distribution needs "
                           f"{', '.join(sorted(allowed[kind]))}")
