@@ -270,17 +270,11 @@ class Arm(LeafSystem):
         self.DeclareNumericParameter(BasicVector(self.parameters.vector()))
         self.q_input = self.DeclareVectorInputPort("q_WB", 4)
         initial = arm_outputs(0.0, [1.0, 0.0, 0.0, 0.0], self.parameters)
-        index = self.DeclareDiscreteState(initial)
-        ticket = {self.xd_ticket()}
-        self.wrench_output = self.DeclareVectorOutputPort(
-            "arm_wrench_B", 6, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[0:6]),
-            prerequisites_of_calc=ticket)
-        self.mass_output = self.DeclareVectorOutputPort(
-            "arm_mass", 1, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[6:7]),
-            prerequisites_of_calc=ticket)
-        self.com_output = self.DeclareVectorOutputPort(
-            "p_BoAcm_B", 3, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[7:10]),
-            prerequisites_of_calc=ticket)
+        self._slices = ((0, 6), (6, 7), (7, 10))
+        groups = [self.DeclareDiscreteState(initial[a:b]) for a, b in self._slices]
+        self.wrench_output = self.DeclareStateOutputPort("arm_wrench_B", groups[0])
+        self.mass_output = self.DeclareStateOutputPort("arm_mass", groups[1])
+        self.com_output = self.DeclareStateOutputPort("p_BoAcm_B", groups[2])
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
         self._cache_key = None
         self._cache_parameters = None
@@ -294,5 +288,7 @@ class Arm(LeafSystem):
         return self._cache_parameters
 
     def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector(0).set_value(
-            arm_outputs(context.get_time(), self.q_input.Eval(context), self._parameters(context)))
+        values = arm_outputs(context.get_time(), self.q_input.Eval(context),
+                             self._parameters(context))
+        for group, (a, b) in enumerate(self._slices):
+            discrete_state.get_mutable_vector(group).set_value(values[a:b])

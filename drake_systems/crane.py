@@ -159,25 +159,18 @@ class Crane(LeafSystem):
         self.period = check_positive("crane period", period)
         self.DeclareNumericParameter(BasicVector(self.profile.vector()))
         initial = crane_motion(0.0, self.profile)
-        index = self.DeclareDiscreteState(initial)
-        self.p_output = self.DeclareVectorOutputPort(
-            "p_WS_W", 3, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[0:3]),
-            prerequisites_of_calc={self.xd_ticket()})
-        self.v_output = self.DeclareVectorOutputPort(
-            "v_WS_W", 3, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[3:6]),
-            prerequisites_of_calc={self.xd_ticket()})
-        self.a_output = self.DeclareVectorOutputPort(
-            "a_WS_W", 3, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[6:9]),
-            prerequisites_of_calc={self.xd_ticket()})
-        self.winch_output = self.DeclareVectorOutputPort(
-            "winch", 2, lambda c, o: o.SetFromVector(c.get_discrete_state(index).value()[9:11]),
-            prerequisites_of_calc={self.xd_ticket()})
+        self._slices = ((0, 3), (3, 6), (6, 9), (9, 11))
+        groups = [self.DeclareDiscreteState(initial[a:b]) for a, b in self._slices]
+        self.p_output = self.DeclareStateOutputPort("p_WS_W", groups[0])
+        self.v_output = self.DeclareStateOutputPort("v_WS_W", groups[1])
+        self.a_output = self.DeclareStateOutputPort("a_WS_W", groups[2])
+        self.winch_output = self.DeclareStateOutputPort("winch", groups[3])
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
-        self.DeclareInitializationDiscreteUpdateEvent(self._update)
 
     def _profile(self, context) -> CraneProfile:
         return CraneProfile(*context.get_numeric_parameter(0).value())
 
     def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector(0).set_value(
-            crane_motion(context.get_time(), self._profile(context)))
+        values = crane_motion(context.get_time(), self._profile(context))
+        for group, (a, b) in enumerate(self._slices):
+            discrete_state.get_mutable_vector(group).set_value(values[a:b])

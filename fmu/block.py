@@ -151,13 +151,13 @@ class _Instance:
             del messages[:-20]
 
         if self.fmi_version == 2:
+            from fmpy.fmi1 import calloc, free
             from fmpy.fmi2 import (
                 fmi2CallbackAllocateMemoryTYPE,
                 fmi2CallbackFreeMemoryTYPE,
                 fmi2CallbackFunctions,
                 fmi2CallbackLoggerTYPE,
             )
-            from fmpy.fmi1 import calloc, free
 
             callbacks = fmi2CallbackFunctions()
             callbacks.logger = fmi2CallbackLoggerTYPE(
@@ -570,8 +570,8 @@ class FmuBlock(LeafSystem):
             raise self._fail(f"reading the outputs at t = {t:.9g} s failed: {error}") from None
         if not np.isfinite(values).all():
             bad = int(np.flatnonzero(~np.isfinite(values))[0])
-            raise self._fail(f"output variable {self._output_names[bad]!r} is {values[bad]!r} "
-                             f"at t = {t:.9g} s; stopping the simulation")
+            raise self._fail(f"output variable {self._output_names[bad]!r} is "
+                             f"{float(values[bad])!r} at t = {t:.9g} s; stopping the simulation")
         return values
 
     def _bring_to(self, snapshot: _Snapshot, t: float) -> None:
@@ -618,7 +618,7 @@ class FmuBlock(LeafSystem):
             if not np.isfinite(values).all():
                 bad = int(np.flatnonzero(~np.isfinite(values))[0])
                 names = [n for m in self.input_maps.values() for n in m.variables]
-                raise self._fail(f"input variable {names[bad]!r} is {values[bad]!r} at "
+                raise self._fail(f"input variable {names[bad]!r} is {float(values[bad])!r} at "
                                  f"t = {t:.9g} s; stopping the simulation")
             try:
                 instance.set_inputs(values)
