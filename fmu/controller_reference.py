@@ -23,6 +23,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from drake_systems.controllers import DEFAULT_KV, DEFAULT_KW
+
 __all__ = [
     "ControllerParameters",
     "ReferenceRun",
@@ -45,8 +47,8 @@ def _default_cutoff_hz() -> float:
 class ControllerParameters:
     """Parameters of the exported controller (FMU start values), SI units."""
 
-    Kv: float = 200.0  # [N s/m] velocity-damping gain (placeholder until synthesis gains)
-    Kw: float = 50.0  # [N m s/rad] angular-rate damping gain (placeholder)
+    Kv: float = DEFAULT_KV  # [N s/m] velocity-damping gain (the native controller's default)
+    Kw: float = DEFAULT_KW  # [N m s/rad] angular-rate damping gain
     l1: float = 6.0  # [m] crane chain length, suspension point to hook
     l2: float = 2.2  # [m] hook to platform centre of mass
     cutoff_hz: float = _default_cutoff_hz()  # [Hz] low-pass cut-off, SPEC rule (0.4706)

@@ -8,8 +8,8 @@ become the FMU's start values; they remain tunable parameters in the importing t
 
 Gains come from a synthesis result (--gains RESULT.json, as written by `sam-damping synth`:
 keys Kv, Kw and cutoff_hz, and l1, l2 of its plant) and/or from options; an option wins over
-the file, the file over the defaults (Kv = 200 N s/m, Kw = 50 N m s/rad placeholders; l1 =
-6 m, l2 = 2.2 m; cut-off from the SPEC rule for the nominal plant).
+the file, the file over the defaults (Kv = 54 N s/m, Kw = 73 N m s/rad as the native
+controller; l1 = 6 m, l2 = 2.2 m; cut-off from the SPEC rule for the nominal plant).
 
 examples:
   sam-damping export-fmu controller --fmi 3 -o sam_controller.fmu

@@ -10,6 +10,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
+from drake_systems.controllers import DampingGains
 from fmu.controller_reference import ControllerParameters
 from fmu.export_cli import main
 
@@ -42,8 +43,8 @@ def test_defaults_when_no_gains_given(tmp_path):
     assert main(["controller", "--fmi", "2", "--no-win64", "-o", str(out)]) == 0
     start = _start_values(out)
     defaults = ControllerParameters()
-    assert start["Kv"] == defaults.Kv == 200.0
-    assert start["Kw"] == defaults.Kw == 50.0
+    assert start["Kv"] == defaults.Kv == DampingGains().Kv
+    assert start["Kw"] == defaults.Kw == DampingGains().Kw
     assert start["cutoff_hz"] == defaults.cutoff_hz
     assert abs(defaults.cutoff_hz - 0.4706) < 1e-4
     assert start["sample_period"] == 1.0 / 400.0
