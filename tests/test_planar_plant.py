@@ -186,3 +186,32 @@ def test_sam_in_plane_derivatives_equal_the_planar_plant(rng):
         np.testing.assert_allclose([-three_d[7], -three_d[10]], two_d[2:], rtol=1e-6,
                                    atol=1e-9)
         assert abs(three_d[6]) < 1e-9 and abs(three_d[9]) < 1e-9
+
+
+def test_planar_closed_loop_linearises_to_a_minus_bkc():
+    """Planar plant + continuous filter + planar IMU-only law, linearised by Drake as one
+    closed loop, equals A - B K C of the open-loop model: the law is SPEC's U = -K Y."""
+    from pydrake.systems.primitives import Linearize
+
+    from drake_systems.controllers import DampingGains, PlanarDampingController
+    from drake_systems.low_pass_filter import ContinuousLowPassFilter
+
+    params = SamParameters()
+    model = linearize_planar(params, platform_inertia=0.0)
+    gains = DampingGains(Kv=54.0, Kw=73.0, l1=params.l1, l2=params.l2)
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(PlanarSamPlant(planar_parameter_vector(params, 0.0)))
+    lpf = builder.AddSystem(ContinuousLowPassFilter(1, model.tau))
+    law = builder.AddSystem(PlanarDampingController(gains))
+    builder.Connect(plant.GetOutputPort("w_WB"), lpf.get_input_port())
+    builder.Connect(plant.GetOutputPort("w_WB"), law.GetInputPort("w_WB"))
+    builder.Connect(lpf.get_output_port(), law.GetInputPort("w_lp"))
+    builder.Connect(law.GetOutputPort("propeller_wrench"), plant.GetInputPort("propeller_wrench"))
+    diagram = builder.Build()
+    linear = Linearize(diagram, diagram.CreateDefaultContext())
+    S = np.array([[1, 0, 0, 0, 0], [0, 0, 1, 0, 0], [1, 1, 0, 0, 0], [0, 0, 1, 1, 0],
+                  [0, 0, 0, 0, 1]], dtype=float)
+    closed = S @ linear.A() @ np.linalg.inv(S)
+    K = np.diag([gains.Kv, gains.Kw])
+    np.testing.assert_allclose(closed, model.A - model.B @ K @ model.C, rtol=1e-10, atol=1e-10)
+    assert np.all(np.linalg.eigvals(closed).real < 0)
