@@ -15,12 +15,13 @@ drake_systems/sam_plant.py is unchanged). Differences from the default plant:
   and above the hook's spin joint. The chain is an axially stiff spring-damper whose length
   under the static load is the winch's l1(t) (input port ``winch`` = [l1, l1_dot]):
 
-      f_s = k (l1 - s) + c (l1_dot - ds/dt) + (m1 + m2) g
+      f_s = k (l1 - s) + c (l1_dot - ds/dt) - (m1 + m2) g
 
-  (generalised force on s; the last term is the static load, so a chain hanging at rest has
-  s = l1 exactly). k gives the chain's axial mode `chain_axial_frequency_hz` with the
-  masses m1 + m2 below it, c its damping ratio `chain_axial_damping_ratio`; both far above
-  the swing modes, so s follows l1(t) and the pendulum sees a time-varying length.
+  (generalised force on s, positive paying out; the last term carries the static load, so a
+  chain hanging at rest has s = l1 exactly). k gives the chain's axial mode
+  `chain_axial_frequency_hz` with the masses m1 + m2 below it, c its damping ratio
+  `chain_axial_damping_ratio`; both far above the swing modes, so s follows l1(t) and the
+  pendulum sees a time-varying length.
 - Arm. Input port ``arm_wrench_B`` (6, [F (N); T (N m)] in B at Bo) is added to the
   propeller and disturbance wrenches.
 
@@ -135,7 +136,7 @@ class SuspensionInertialForce(LeafSystem):
 class ElasticWinchChain(LeafSystem):
     """The generalised force of the elastic chain on the chain_length coordinate s.
 
-        f_s = k (l1 - s) + c (l1_dot - ds/dt) + preload
+        f_s = k (l1 - s) + c (l1_dot - ds/dt) - preload
 
     Input ports: ``state`` the MultibodyPlant state (nq + nv); ``winch`` [l1 (m), l1_dot
     (m/s)] (2).
@@ -167,7 +168,7 @@ class ElasticWinchChain(LeafSystem):
         l1, l1_dot = self.winch_input.Eval(context)
         force = np.zeros(self._nv)
         force[self._v_slot] = (k * (l1 - x[self._q_index]) + c * (l1_dot - x[self._v_index])
-                               + preload)
+                               - preload)
         output.SetFromVector(force)
 
 
