@@ -453,7 +453,8 @@ def _wrench(w0, w1, w2, x0, x1, x2, yaw, P, u):
     l1 = P[14]
     l2 = P[15]
     error = yaw - P[18]
-    error = math.atan2(math.sin(error), math.cos(error))
+    if not -math.pi < error <= math.pi:  # wrap as atan2(sin, cos) does (a no-op inside)
+        error = math.atan2(math.sin(error), math.cos(error))
     u[0] = Kv * (l2 * w1 + l1 * x1)
     u[1] = -Kv * (l2 * w0 + l1 * x0)
     u[2] = 0.0

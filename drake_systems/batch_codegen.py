@@ -215,12 +215,33 @@ N_ROWS = {N_ROWS}
 
 @njit(cache=True, fastmath={{"contract"}}, error_model="numpy")
 def trig_lanes(B):
-    """The T rows: sin and cos of q_i, i = 0..5."""
+    """The T rows: sin and cos of q_i, i = 0..5, vectorised across lanes.
+
+    x = k pi/2 + r with |r| <= pi/4 (Cody-Waite reduction, pi/2 in three parts), sin r and
+    cos r by Cephes' minimax polynomials, then the quadrant k mod 4 picks and signs them;
+    within about 1 ulp of libm's sin and cos (tests/test_sweep_engine.py), branch-free.
+    """
     for i in range(6):
         for lane in range(LANES):
-            q = B[i * LANES + lane]
-            B[({ROWS["T"]} + 2 * i) * LANES + lane] = math.sin(q)
-            B[({ROWS["T"]} + 2 * i + 1) * LANES + lane] = math.cos(q)
+            x = B[i * LANES + lane]
+            k = math.floor(x * 0.6366197723675814 + 0.5)
+            r = ((x - k * 1.57079632673412561417e+00) - k * 6.07710050630396597660e-11
+                 - k * 2.02226624879595063154e-21)
+            z = r * r
+            ps = (((((1.58962301576546568060e-10 * z - 2.50507477628578072866e-8) * z
+                     + 2.75573136213857245213e-6) * z - 1.98412698295895385996e-4) * z
+                   + 8.33333333332211858878e-3) * z - 1.66666666666666307295e-1)
+            pc = (((((-1.13585365213876817300e-11 * z + 2.08757008419747316778e-9) * z
+                     - 2.75573141792967388112e-7) * z + 2.48015872888517045348e-5) * z
+                   - 1.38888888888730564116e-3) * z + 4.16666666666665929218e-2)
+            sin_r = r + r * z * ps
+            cos_r = 1.0 - 0.5 * z + z * z * pc
+            quadrant = k - 4.0 * math.floor(0.25 * k)
+            odd = quadrant == 1.0 or quadrant == 3.0
+            sign_sin = 1.0 - 2.0 * (quadrant >= 2.0)
+            sign_cos = 1.0 - 2.0 * (quadrant == 1.0 or quadrant == 2.0)
+            B[({ROWS["T"]} + 2 * i) * LANES + lane] = sign_sin * (cos_r if odd else sin_r)
+            B[({ROWS["T"]} + 2 * i + 1) * LANES + lane] = sign_cos * (sin_r if odd else cos_r)
 
 
 @njit(cache=True, fastmath={{"contract"}}, error_model="numpy")

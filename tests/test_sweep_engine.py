@@ -162,3 +162,20 @@ def test_a_start_beyond_90_deg_is_not_divergence():
     batch.simulate_lanes(P[None], x0[None], np.zeros((1, 801, 3)), 800, 0.5, 1.0, result)
     assert result[0, 0] != batch.DIVERGED
     assert result[0, 3] > 90.0
+
+
+def test_lane_sin_cos_match_libm():
+    """The vectorised sin and cos of the lane kernel are within 2 ulp of math.sin/cos over
+    angles from 1e-3 to 1e4 rad (both signs)."""
+    from drake_systems import _batch_lanes as lanes
+
+    rng = np.random.default_rng(2)
+    for scale in (1e-3, 1.0, 3.5, 50.0, 1e4):
+        B = np.zeros(lanes.N_ROWS * lanes.LANES)
+        x = rng.uniform(-scale, scale, 6 * lanes.LANES)
+        B[:x.size] = x
+        lanes.trig_lanes(B)
+        T = B[lanes.ROW_T * lanes.LANES:(lanes.ROW_T + 12) * lanes.LANES].reshape(6, 2, -1)
+        q = x.reshape(6, -1)
+        np.testing.assert_allclose(T[:, 0], np.sin(q), rtol=0, atol=2.3e-16)
+        np.testing.assert_allclose(T[:, 1], np.cos(q), rtol=0, atol=2.3e-16)
