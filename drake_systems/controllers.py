@@ -150,45 +150,56 @@ def ideal_wrench(w_B, v_B, yaw, p):
     return np.array(_saturate(force, max_force) + _saturate(torque, max_torque))
 
 
-@TemplateSystem.define("ImuDampingController_", T_list=_SCALARS)
-def ImuDampingController_(T):
+def _memoryless_law(name: str, velocity_port: str, law, doc: str):
+    """A scalar-convertible LeafSystem computing `law(w, second input, yaw, gains)`.
 
-    class Impl(LeafSystem_[T]):
-        """IMU-only damping law with yaw hold (module docstring), memoryless.
+    Input ports: ``w_WB_B`` [rad/s] (3), `velocity_port` (3), ``q_WB`` quaternion (4).
+    Output port: ``propeller_wrench_B`` [F (N, 3); T (N m, 3)] in B.
+    Numeric parameter: DampingGains.vector().
+    """
 
-        Input ports: ``w_WB_B`` measured angular velocity in B [rad/s] (3); ``w_lp_B`` its
-        low-pass filtered value [rad/s] (3); ``q_WB`` measured orientation quaternion
-        [qw, qx, qy, qz] (4).
-        Output port: ``propeller_wrench_B`` [F (N, 3); T (N m, 3)] in B.
-        Numeric parameter: DampingGains.vector() = [Kv, Kw, l1, l2, k_yaw, d_yaw, yaw_ref,
-        max_force, max_torque].
-        """
+    @TemplateSystem.define(name, T_list=_SCALARS)
+    def Template(T):
 
-        def _construct(self, gains: DampingGains | None = None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._gains = (gains or DampingGains()).validate()
-            self.DeclareNumericParameter(BasicVector_[T](self._gains.vector()))
-            self.w_input = self.DeclareVectorInputPort("w_WB_B", 3)
-            self.w_lp_input = self.DeclareVectorInputPort("w_lp_B", 3)
-            self.q_input = self.DeclareVectorInputPort("q_WB", 4)
-            self.wrench_output = self.DeclareVectorOutputPort(
-                "propeller_wrench_B", 6, self._calc_wrench,
-                prerequisites_of_calc={self.all_input_ports_ticket(),
-                                       self.all_parameters_ticket()})
+        class Impl(LeafSystem_[T]):
+            __doc__ = doc
 
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._gains, converter=converter)
+            def _construct(self, gains: DampingGains | None = None, converter=None):
+                LeafSystem_[T].__init__(self, converter)
+                self._gains = (gains or DampingGains()).validate()
+                self.DeclareNumericParameter(BasicVector_[T](self._gains.vector()))
+                self.w_input = self.DeclareVectorInputPort("w_WB_B", 3)
+                self.velocity_input = self.DeclareVectorInputPort(velocity_port, 3)
+                self.q_input = self.DeclareVectorInputPort("q_WB", 4)
+                self.wrench_output = self.DeclareVectorOutputPort(
+                    "propeller_wrench_B", 6, self._calc_wrench,
+                    prerequisites_of_calc={self.all_input_ports_ticket(),
+                                           self.all_parameters_ticket()})
 
-        def _calc_wrench(self, context, output):
-            p = context.get_numeric_parameter(0).CopyToVector()
-            q = self.q_input.Eval(context)
-            yaw = yaw_from_quaternion(q[0], q[1], q[2], q[3])
-            output.SetFromVector(damping_wrench(self.w_input.Eval(context),
-                                                self.w_lp_input.Eval(context), yaw, p))
+            def _construct_copy(self, other, converter=None):
+                Impl._construct(self, other._gains, converter=converter)
 
-    return Impl
+            def _calc_wrench(self, context, output):
+                p = context.get_numeric_parameter(0).CopyToVector()
+                q = self.q_input.Eval(context)
+                yaw = yaw_from_quaternion(q[0], q[1], q[2], q[3])
+                output.SetFromVector(law(self.w_input.Eval(context),
+                                         self.velocity_input.Eval(context), yaw, p))
+
+        return Impl
+
+    return Template
 
 
+ImuDampingController_ = _memoryless_law("ImuDampingController_", "w_lp_B", damping_wrench, """\
+IMU-only damping law with yaw hold (module docstring), memoryless.
+
+Input ports: ``w_WB_B`` measured angular velocity in B [rad/s] (3); ``w_lp_B`` its low-pass
+filtered value [rad/s] (3); ``q_WB`` measured orientation quaternion [qw, qx, qy, qz] (4).
+Output port: ``propeller_wrench_B`` [F (N, 3); T (N m, 3)] in B.
+Numeric parameter: DampingGains.vector() = [Kv, Kw, l1, l2, k_yaw, d_yaw, yaw_ref,
+max_force, max_torque].
+""")
 ImuDampingController = ImuDampingController_[None]
 
 
@@ -238,43 +249,14 @@ class DiscreteImuDampingController(LeafSystem):
         discrete_state.set_value(0, a * x + (1.0 - a) * w)
 
 
-@TemplateSystem.define("IdealDampingController_", T_list=_SCALARS)
-def IdealDampingController_(T):
+IdealDampingController_ = _memoryless_law("IdealDampingController_", "v_WBo_B", ideal_wrench, """\
+Ideal damping law given the true platform velocity (comparison only).
 
-    class Impl(LeafSystem_[T]):
-        """Ideal damping law given the true platform velocity (comparison only).
-
-        Input ports: ``w_WB_B`` [rad/s] (3); ``v_WBo_B`` true platform CoM velocity in B
-        [m/s] (3); ``q_WB`` orientation quaternion (4).
-        Output port: ``propeller_wrench_B`` [F (N, 3); T (N m, 3)] in B.
-        Numeric parameter: DampingGains.vector() (l1, l2 unused).
-        """
-
-        def _construct(self, gains: DampingGains | None = None, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self._gains = (gains or DampingGains()).validate()
-            self.DeclareNumericParameter(BasicVector_[T](self._gains.vector()))
-            self.w_input = self.DeclareVectorInputPort("w_WB_B", 3)
-            self.v_input = self.DeclareVectorInputPort("v_WBo_B", 3)
-            self.q_input = self.DeclareVectorInputPort("q_WB", 4)
-            self.wrench_output = self.DeclareVectorOutputPort(
-                "propeller_wrench_B", 6, self._calc_wrench,
-                prerequisites_of_calc={self.all_input_ports_ticket(),
-                                       self.all_parameters_ticket()})
-
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._gains, converter=converter)
-
-        def _calc_wrench(self, context, output):
-            p = context.get_numeric_parameter(0).CopyToVector()
-            q = self.q_input.Eval(context)
-            yaw = yaw_from_quaternion(q[0], q[1], q[2], q[3])
-            output.SetFromVector(ideal_wrench(self.w_input.Eval(context),
-                                              self.v_input.Eval(context), yaw, p))
-
-    return Impl
-
-
+Input ports: ``w_WB_B`` [rad/s] (3); ``v_WBo_B`` true platform CoM velocity in B [m/s] (3);
+``q_WB`` orientation quaternion (4).
+Output port: ``propeller_wrench_B`` [F (N, 3); T (N m, 3)] in B.
+Numeric parameter: DampingGains.vector() (l1, l2 unused).
+""")
 IdealDampingController = IdealDampingController_[None]
 
 
