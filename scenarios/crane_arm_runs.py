@@ -1,0 +1,50 @@
+"""What the crane and arm scenarios (crane_travel, arm_jerk, winch) share: the --crane and
+--arm options, and running a set of controllers on one configuration."""
+
+from __future__ import annotations
+
+import argparse
+
+from diagrams.config import ClosedLoopConfig
+from scenarios import results
+from scenarios.common import label, run, with_controller
+
+
+def add_crane_arm_arguments(parser: argparse.ArgumentParser, *, crane: str, arm: str) -> None:
+    group = parser.add_argument_group("crane and arm (native twin or FMU)")
+    group.add_argument("--crane", default=crane, metavar="native|PATH.fmu",
+                       help=f"the crane: the native Drake twin or a crane FMU (default {crane})")
+    group.add_argument("--arm", default=arm, metavar="none|native|PATH.fmu",
+                       help=f"the arm: none, the native twin or an arm FMU (default {arm})")
+
+
+def apply_crane_arm(config: ClosedLoopConfig, args, crane_parameters: dict,
+                    arm_parameters: dict) -> ClosedLoopConfig:
+    """Set the crane and arm sources and their profile parameters (l1_start = plant.l1)."""
+    config.crane.source = args.crane
+    config.arm.source = args.arm
+    config.crane.parameters = {"l1_start": config.plant.l1, **crane_parameters}
+    config.arm.parameters = dict(arm_parameters)
+    return config.validate()
+
+
+def run_controllers(scenario: str, config: ClosedLoopConfig, kinds, out, *, onset: float,
+                    csv_every: int = 1, title: str = "") -> dict:
+    """Run each controller kind, write CSV per run, the plot and summary.json; return metrics."""
+    runs, summary = {}, {}
+    for kind in kinds:
+        trajectories, seconds = run(with_controller(config, kind), out, kind,
+                                    csv_every=csv_every)
+        runs[label(kind)] = trajectories
+        metrics = results.swing_metrics(trajectories, onset=onset)
+        metrics["wall_time_s"] = seconds
+        metrics["real_time_factor"] = config.simulation.duration / seconds
+        summary[kind] = metrics
+    results.plot_runs(out / f"{scenario}.png", runs, title)
+    results.write_json(out / "summary.json", {
+        "scenario": scenario, "crane": config.crane.source, "arm": config.arm.source,
+        "controllers": summary, "cutoff_hz": config.cutoff_hz(),
+        "config": results.config_dict(config)})
+    print(results.format_table({label(k): v for k, v in summary.items()}))
+    print(f"results in {out}")
+    return summary
