@@ -41,9 +41,12 @@ and the platform's tilt from the vertical [deg].
   - converged: the swing stays below the threshold over the final `final_window` [s];
   - not settled: stable so far, but the swing is above the threshold in the final window;
   - diverged: a non-finite state or a swing beyond TURNED_OVER_DEG (the platform turned over);
-  - chart limit: joint2's pitch beyond CHART_LIMIT_DEG, where the plant's roll-pitch-yaw chart
-    (Drake's BallRpyJoint) turns singular: the model cannot go on, which says nothing about
-    the physical system; such a run stops there and records the time, as a diverged one;
+  - chart limit: a joint angle beyond CHART_LIMIT_DEG where the plant's coordinates turn
+    singular: joint2's pitch (Drake's BallRpyJoint, roll-pitch-yaw), or joint1's second angle
+    (at 90 deg the chain lies horizontal along Wx, the hook-spin axis coincides with joint1's
+    first axis, and with the massless chain the mass matrix turns singular). The model (the
+    Drake plant as much as this engine) cannot go on; it says nothing about the physical
+    system. Such a run stops there and records the time, as a diverged one;
   - peak |F| [N], peak |T| [N m], control energy sum h |F|^2 [N^2 s] and sum h |T|^2
     [N^2 m^2 s] (exact for the held wrench), final swing amplitude [deg].
 """
@@ -60,6 +63,7 @@ from drake_systems._batch_lanes import (
     N_ROWS,
     ROW_AUX,
     ROW_PP,
+    ROW_T,
     ROW_U,
     ROW_XD,
     derivative_lanes,
@@ -89,7 +93,7 @@ N_RESULTS = len(RESULT_NAMES)
 CONVERGED, NOT_SETTLED, DIVERGED, CHART_LIMIT = 0, 1, 2, 3
 STATUS_NAMES = ("converged", "not_settled", "diverged", "chart_limit")
 TURNED_OVER_DEG = 170.0  # a swing beyond this counts as diverged (the platform turned over)
-CHART_LIMIT_DEG = 85.0  # |joint2 pitch| beyond this: the roll-pitch-yaw chart's singular zone
+CHART_LIMIT_DEG = 85.0  # |joint1 y| or |joint2 pitch| beyond this: the coordinates' singular zone
 
 
 def parameter_vector(plant: SamParameters, gains: DampingGains, tau: float, rate_hz: float,
@@ -547,7 +551,7 @@ def simulate_case(P, x_initial, noise, n_steps, threshold_deg, final_window, res
                 finite = False
         if not finite or c < cos_over:
             status = DIVERGED
-        elif kin[37] < cos_singular:
+        elif kin[37] < cos_singular or math.cos(x[1]) < cos_singular:
             status = CHART_LIMIT
         if status >= DIVERGED:
             end_step = k
@@ -696,7 +700,8 @@ def simulate_lanes(P, x_initial, noise, n_steps, threshold_deg, final_window, re
                     finite = False
             if not finite or c < cos_over:
                 stopped[lane] = DIVERGED
-            elif B[(ROW_AUX + 7) * LANES + lane] < cos_singular:
+            elif (B[(ROW_AUX + 7) * LANES + lane] < cos_singular
+                  or B[(ROW_T + 3) * LANES + lane] < cos_singular):  # cos(joint1 y)
                 stopped[lane] = CHART_LIMIT
             if stopped[lane] != 0:
                 alive[lane] = False

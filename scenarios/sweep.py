@@ -497,7 +497,7 @@ def verdict_from_logs(closed_loop, logs, threshold_deg: float, final_window: flo
         if not np.isfinite(state[k]).all() or swing[k] > TURNED_OVER_DEG:
             status, end = DIVERGED, k
             break
-        if abs(state[k, 4]) > math.radians(CHART_LIMIT_DEG):
+        if max(abs(state[k, 1]), abs(state[k, 4])) > math.radians(CHART_LIMIT_DEG):
             status, end = CHART_LIMIT, k
             break
     if end == len(t) and len(t) < n_steps + 1:  # stopped early by a non-finite value

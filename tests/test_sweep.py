@@ -187,3 +187,24 @@ def test_published_description_is_the_literal_grid():
     assert d.grid["joint1_x_deg"] == [2.0, 9.0, 16.0, 23.0, 30.0, 37.0, 44.0]
     assert d.grid["joint2_y_rate"] == [0.0, 0.5, 1.0]
     assert sorted(sweep.chunk_order(d.n_chunks)) == list(range(d.n_chunks))
+
+
+def test_chain_swung_up_to_horizontal_is_a_chart_limit_in_both_engines(tmp_path):
+    """A published-grid corner (l1 4 m, 44/37 deg on joint 1, 2/44 deg on joint 2, 1 rad/s):
+    the chain swings up to 85 deg about the rotated y axis within a second, where joint 1 and
+    the hook spin lose a degree of freedom (singular mass matrix). Both engines stop there
+    and call it chart_limit, at the same time, not converged and not diverged."""
+    data = {**SMALL, "duration": 2.0, "final_window": 0.5, "grid": {
+        "l1": {"values": [4.0]}, "joint1_x_deg": {"values": [44.0]},
+        "joint1_y_deg": {"values": [37.0]}, "joint2_roll_deg": {"values": [2.0]},
+        "joint2_pitch_deg": {"values": [44.0]}, "joint1_x_rate": {"values": [1.0]},
+        "joint1_y_rate": {"values": [1.0]}, "joint2_y_rate": {"values": [1.0]}}}
+    d = sweep.parse_description(data)
+    sweep.run_sweep(d, tmp_path / "batch", workers=0, progress=False)
+    sweep.run_sweep(d, tmp_path / "drake", engine="drake", workers=0, progress=False)
+    a, b = _table(tmp_path / "batch"), _table(tmp_path / "drake")
+    from drake_systems.batch import CHART_LIMIT
+
+    assert a["status"][0] == b["status"][0] == CHART_LIMIT
+    assert 0.5 < a["end_time_s"][0] < 1.5
+    assert abs(a["end_time_s"][0] - b["end_time_s"][0]) <= 2.5e-3
