@@ -179,6 +179,20 @@ def test_dask_local_cluster_gives_the_serial_table(tmp_path):
     _assert_tables_equal(_table(tmp_path / "serial"), _table(tmp_path / "dask"))
 
 
+@pytest.mark.slow
+def test_external_scheduler_gives_the_serial_table(tmp_path):
+    """The same sweep sent to a separately started cluster by its scheduler address."""
+    from dask.distributed import LocalCluster
+
+    d = sweep.parse_description(SMALL)
+    sweep.run_sweep(d, tmp_path / "serial", workers=0, progress=False)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster:
+        sweep.run_sweep(d, tmp_path / "remote", scheduler=cluster.scheduler_address,
+                        progress=False)
+    _assert_tables_equal(_table(tmp_path / "serial"), _table(tmp_path / "remote"))
+
+
 def test_published_description_is_the_literal_grid():
     """scenarios/sweeps/published.toml: 7 chain lengths x 7^4 angles x 3^4 rates."""
     path = Path(sweep.__file__).with_name("sweeps") / "published.toml"
