@@ -740,22 +740,30 @@ def _settling_maps(out: Path, d: SweepDescription, table: dict, max_maps: int) -
         xs, ys = np.asarray(d.grid[x_name]), np.asarray(d.grid[y_name])
         ix = np.searchsorted(xs, table[x_name])
         iy = np.searchsorted(ys, table[y_name])
-        worst = np.full((len(ys), len(xs)), np.nan)
-        np.fmax.at(worst, (iy, ix), settling)
-        failed = np.zeros((len(ys), len(xs)), dtype=int)
-        np.add.at(failed, (iy, ix), table["status"] != 0)
-        figure, axis = plt.subplots(figsize=(6, 4.5))
-        mesh = axis.pcolormesh(xs, ys, worst, shading="nearest", cmap="viridis")
-        figure.colorbar(mesh, ax=axis, label="worst settling time [s]")
-        for j, i in zip(*np.nonzero(failed), strict=True):
-            axis.text(xs[i], ys[j], str(failed[j, i]), color="red", ha="center", va="center")
-        axis.set_xlabel(f"{x_name} [{AXES[x_name][2]}]")
-        axis.set_ylabel(f"{y_name} [{AXES[y_name][2]}]")
-        axis.set_title(f"{d.name}: worst settling time over the other axes\n"
-                       "(red: cases not converged)")
+        cell = iy * len(xs) + ix
+        worst = np.full(len(xs) * len(ys), np.nan)
+        median = np.full(len(xs) * len(ys), np.nan)
+        order = np.argsort(cell, kind="stable")
+        cells, starts = np.unique(cell[order], return_index=True)
+        for c, group in zip(cells, np.split(settling[order], starts[1:]), strict=True):
+            worst[c], median[c] = group.max(), np.median(group)
+        failed = np.bincount(cell, weights=table["status"] != 0, minlength=len(xs) * len(ys))
+        figure, panels = plt.subplots(1, 2, figsize=(11, 4.5))
+        for panel, values, what in ((panels[0], worst, "worst"), (panels[1], median, "median")):
+            mesh = panel.pcolormesh(xs, ys, values.reshape(len(ys), len(xs)), shading="nearest",
+                                    cmap="viridis")
+            figure.colorbar(mesh, ax=panel, label=f"{what} settling time [s]")
+            for c in np.flatnonzero(failed):
+                panel.text(xs[c % len(xs)], ys[c // len(xs)], str(int(failed[c])), color="red",
+                           ha="center", va="center")
+            panel.set_xlabel(f"{x_name} [{AXES[x_name][2]}]")
+            panel.set_ylabel(f"{y_name} [{AXES[y_name][2]}]")
+            panel.set_title(f"{what} over the other axes")
+        figure.suptitle(f"{d.name}: settling time to {d.threshold_deg:g} deg (red: number of "
+                        f"cases not converged; those count as {d.duration:g} s)")
         figure.tight_layout()
         path = out / "maps" / f"settling_{x_name}__{y_name}.png"
-        figure.savefig(path, dpi=100)
+        figure.savefig(path, dpi=90)
         plt.close(figure)
         paths.append(path)
     return paths
