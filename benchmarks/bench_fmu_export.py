@@ -359,6 +359,10 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--calls", type=int, default=20000, help="calls per timed batch")
     parser.add_argument("--repeats", type=int, default=7, help="timed batches (median)")
+    parser.add_argument("--closed-loop-duration", type=float, default=60.0,
+                        help="simulated time of the closed-loop comparison [s]")
+    parser.add_argument("--closed-loop-repeats", type=int, default=3,
+                        help="repeats of the closed-loop comparison (median)")
     args = parser.parse_args(argv)
 
     import zipfile
@@ -397,9 +401,48 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print("real time 1/h: how many times faster than real time one controller sample runs "
           "through fmpy.")
-    print("Closed-loop real-time factor native vs exported controller: not measured (needs "
-          "the FMU import block fmu/block.py, not written yet).")
+    print()
+    closed_loop_real_time_factors(args.closed_loop_duration, args.closed_loop_repeats)
     return 0
+
+
+def closed_loop_real_time_factors(duration: float, repeats: int) -> None:
+    """The push scenario's closed loop with the native discrete controller and with the
+    exported FMU (FMI 2 and 3) through the import block, interleaved repeats, medians."""
+    import statistics
+    import time
+
+    from diagrams.closed_loop import build_closed_loop, make_simulator, simulate
+    from diagrams.config import ClosedLoopConfig
+
+    with tempfile.TemporaryDirectory(prefix="sam-bench-loop-") as folder:
+        variants = {"native controller": None}
+        for version in (2, 3):
+            variants[f"exported FMU, FMI {version}"] = str(
+                export_controller_fmu(Path(folder) / f"controller{version}.fmu", version,
+                                      windows=False))
+        loops = {}
+        for name, fmu in variants.items():
+            config = ClosedLoopConfig()
+            config.push.impulse = 30.0
+            config.simulation.duration = duration
+            config.controller.fmu = fmu
+            loops[name] = build_closed_loop(config)
+        seconds = {name: [] for name in loops}
+        for _ in range(repeats):
+            for name, closed_loop in loops.items():
+                simulator = make_simulator(closed_loop)
+                start = time.perf_counter()
+                simulate(closed_loop, simulator=simulator)
+                seconds[name].append(time.perf_counter() - start)
+        reference = statistics.median(seconds["native controller"])
+        print(f"closed loop: {duration:g} s push, 3-D plant, 400 Hz IMU, {repeats} interleaved "
+              "repeats, medians")
+        print(f"{'controller':<24}{'wall [s]':>10}{'real-time factor':>18}{'time / native':>15}")
+        for name, values in seconds.items():
+            median = statistics.median(values)
+            print(f"{name:<24}{median:>10.3f}{duration / median:>17.1f}x"
+                  f"{median / reference:>15.2f}")
 
 
 if __name__ == "__main__":

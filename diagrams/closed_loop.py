@@ -28,6 +28,7 @@ from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.primitives import (
     ConstantVectorSource,
+    Demultiplexer,
     TrajectorySource,
     VectorLogSink,
     ZeroOrderHold,
@@ -122,10 +123,19 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
 
     kind = config.controller.kind
     gains = config.gains()
-    if kind == "proposed" and discrete:
+    c = config.controller
+    if kind == "proposed" and discrete and c.fmu is not None:
+        # The exported controller FMU in place of the native one (same law, same timing).
+        controller = builder.AddNamedSystem("controller", controller_fmu_block(config, period))
+        builder.Connect(imu.GetOutputPort("w_WB_B"), controller.GetInputPort("w_WB_B"))
+        builder.Connect(imu.GetOutputPort("q_WB"), controller.GetInputPort("q_WB"))
+        wrench_port = controller.GetOutputPort("propeller_wrench_B")
+        filter_port = None  # inside the FMU
+    elif kind == "proposed" and discrete:
         # The platform's controller: filter and law in one sampled system.
-        controller = builder.AddNamedSystem(
-            "controller", DiscreteImuDampingController(gains, tau, period))
+        controller = builder.AddNamedSystem("controller", DiscreteImuDampingController(
+            gains, tau, period, l1_input=c.l1_from_winch or c.scheduled,
+            schedule=c.schedule if c.scheduled else None))
         builder.Connect(imu.GetOutputPort("w_WB_B"), controller.GetInputPort("w_WB_B"))
         builder.Connect(imu.GetOutputPort("q_WB"), controller.GetInputPort("q_WB"))
         wrench_port = controller.GetOutputPort("propeller_wrench_B")
@@ -140,7 +150,14 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
         controller = builder.AddNamedSystem("controller", ConstantVectorSource(np.zeros(6)))
         wrench_port = controller.get_output_port()
     elif kind == "proposed" and not discrete:
-        controller = builder.AddNamedSystem("controller", ImuDampingController(gains))
+        if c.scheduled or c.l1_from_winch:
+            from drake_systems.scheduled_gains import ScheduledImuDampingController
+
+            table = c.schedule if c.scheduled else _constant_schedule(gains)
+            law = ScheduledImuDampingController(table, gains)
+        else:
+            law = ImuDampingController(gains)
+        controller = builder.AddNamedSystem("controller", law)
         builder.Connect(imu.GetOutputPort("w_WB_B"), controller.GetInputPort("w_WB_B"))
         builder.Connect(filter_port, controller.GetInputPort("w_lp_B"))
         builder.Connect(imu.GetOutputPort("q_WB"), controller.GetInputPort("q_WB"))
@@ -180,11 +197,14 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
     log("state", plant.GetOutputPort("state"), state_names, state_units)
     log("imu_w", imu.GetOutputPort("w_WB_B"), ("wx", "wy", "wz"), ("rad/s",) * 3)
     log("imu_q", imu.GetOutputPort("q_WB"), ("qw", "qx", "qy", "qz"), ("1",) * 4)
-    log("filter", filter_port, ("wx", "wy", "wz"), ("rad/s",) * 3)
+    if filter_port is not None:
+        log("filter", filter_port, ("wx", "wy", "wz"), ("rad/s",) * 3)
     log("wrench", wrench_port, WRENCH_NAMES, _WRENCH_UNITS)
     log("disturbance", push.get_output_port(), WRENCH_NAMES, _WRENCH_UNITS)
     # The crane and arm (native twin or FMU, diagrams/crane_arm.py) when configured.
     extra = add_crane_and_arm(builder, config, sam, plant, log, period) if crane_inputs else {}
+    if controller.HasInputPort("l1"):
+        builder.Connect(_chain_length_port(builder, config, extra), controller.GetInputPort("l1"))
 
     watch = builder.AddNamedSystem("finite_watch", FiniteWatch(40 * period, state_names))
     builder.Connect(plant.GetOutputPort("state"), watch.state_input)
@@ -194,7 +214,8 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
     builder.ExportOutput(wrench_port, "propeller_wrench_B")
     builder.ExportOutput(imu.GetOutputPort("w_WB_B"), "imu_w_WB_B")
     builder.ExportOutput(imu.GetOutputPort("q_WB"), "imu_q_WB")
-    builder.ExportOutput(filter_port, "w_lp_B")
+    if filter_port is not None:
+        builder.ExportOutput(filter_port, "w_lp_B")
     builder.ExportOutput(plant.GetOutputPort("platform_pose"), "platform_pose")
     builder.ExportOutput(plant.GetOutputPort("platform_spatial_velocity"),
                          "platform_spatial_velocity")
@@ -202,6 +223,43 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
     diagram.set_name("sam_closed_loop")
     systems = {"plant": plant, "imu": imu, "controller": controller, "push": push, **extra}
     return ClosedLoop(diagram=diagram, sam=sam, config=config, systems=systems, logs=channels)
+
+
+def _constant_schedule(gains) -> dict:
+    """A schedule table that keeps Kv, Kw fixed (for a law that only needs the current l1)."""
+    return {"l1": [1e-3, 1e3], "Kv": [gains.Kv] * 2, "Kw": [gains.Kw] * 2,
+            "cutoff_hz": [1.0, 1.0]}
+
+
+def _chain_length_port(builder, config: ClosedLoopConfig, extra: dict):
+    """The current chain length l1 [m]: the crane's winch reading, or the constant plant.l1."""
+    crane = extra.get("crane")
+    if crane is not None and crane.HasOutputPort("winch"):
+        split = builder.AddNamedSystem("winch_split", Demultiplexer([1, 1]))
+        builder.Connect(crane.GetOutputPort("winch"), split.get_input_port())
+        return split.get_output_port(0)
+    return builder.AddNamedSystem("chain_length",
+                                  ConstantVectorSource([config.plant.l1])).get_output_port()
+
+
+def controller_fmu_block(config: ClosedLoopConfig, period: float):
+    """The exported controller FMU (config.controller.fmu) as an FmuBlock at the IMU period,
+    with its parameters set from the configuration."""
+    from fmu.block import FmuBlock, PortMap
+
+    gains = config.gains()
+    parameters = {"Kv": gains.Kv, "Kw": gains.Kw, "l1": gains.l1, "l2": gains.l2,
+                  "cutoff_hz": config.cutoff_hz(), "k_yaw": gains.k_yaw, "d_yaw": gains.d_yaw,
+                  "yaw_ref": gains.yaw_ref}
+    for name in ("max_force", "max_torque"):  # the FMU's default start value means no limit
+        if math.isfinite(getattr(gains, name)):
+            parameters[name] = getattr(gains, name)
+    return FmuBlock(
+        config.controller.fmu,
+        outputs={"propeller_wrench_B": PortMap(WRENCH_NAMES, _WRENCH_UNITS)},
+        inputs={"w_WB_B": PortMap.uniform(("w_WB_B_x", "w_WB_B_y", "w_WB_B_z"), "rad/s"),
+                "q_WB": PortMap.uniform(("q_WB_w", "q_WB_x", "q_WB_y", "q_WB_z"), "1")},
+        parameters=parameters, step_size=period, name="controller_fmu")
 
 
 def set_initial_conditions(closed_loop: ClosedLoop, context) -> None:

@@ -82,6 +82,10 @@ class ControllerConfig:
     max_force: float = math.inf  # [N] |F| saturation (inf: none)
     max_torque: float = math.inf  # [N m] |T| saturation (inf: none)
     gains_file: str | None = None  # synthesis result JSON with Kv, Kw (and cutoff_hz)
+    l1_from_winch: bool = False  # the law uses the current chain length (the crane's winch)
+    scheduled: bool = False  # Kv, Kw, cut-off follow `schedule` at the current chain length
+    schedule: dict | None = None  # table {l1 [m], Kv, Kw, cutoff_hz [Hz]}: lists; or the file's
+    fmu: str | None = None  # an exported controller FMU in place of the native discrete one
 
     def validate(self, prefix: str = "controller") -> None:
         if self.kind not in CONTROLLER_KINDS:
@@ -99,6 +103,30 @@ class ControllerConfig:
         if self.cutoff_hz is not None and self.nu_slow_hz is not None:
             raise ConfigError(f"give either {prefix}.cutoff_hz or the two mode frequencies, "
                               "not both")
+        for name in ("l1_from_winch", "scheduled"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"{prefix}.{name} = {getattr(self, name)!r} must be true or "
+                                  "false")
+        if self.schedule is not None:
+            from drake_systems.scheduled_gains import check_schedule_table
+
+            try:
+                check_schedule_table(self.schedule)
+            except ConfigError as error:
+                raise ConfigError(f"{prefix}.{error}") from None
+        if self.scheduled and self.schedule is None:
+            raise ConfigError(f"{prefix}.scheduled = true needs a gain schedule: "
+                              f"{prefix}.schedule, or a gains_file written by "
+                              "'sam-damping synth schedule'")
+        native_only = (self.scheduled or self.l1_from_winch)
+        if self.fmu is not None:
+            if not str(self.fmu).endswith(".fmu"):
+                raise ConfigError(f"{prefix}.fmu = {self.fmu!r} is not allowed: it must be a "
+                                  ".fmu file (sam-damping export-fmu controller)")
+            if self.kind != "proposed" or not self.discrete or native_only:
+                raise ConfigError(f"{prefix}.fmu replaces the native discrete controller: it "
+                                  "needs kind = 'proposed', discrete = true, and no schedule "
+                                  "or l1 input")
 
 
 @dataclass
@@ -294,6 +322,8 @@ def apply_gains_file(config: ClosedLoopConfig) -> None:
     config.controller.Kw = gains["Kw"]
     if gains.get("cutoff_hz") is not None and config.controller.nu_slow_hz is None:
         config.controller.cutoff_hz = gains["cutoff_hz"]
+    if gains.get("schedule") is not None and config.controller.schedule is None:
+        config.controller.schedule = gains["schedule"]
 
 
 def config_to_dict(config) -> dict:

@@ -207,23 +207,36 @@ class DiscreteImuDampingController(LeafSystem):
     """The IMU-only damping law with its filter as one sampled system (module docstring).
 
     Input ports: ``w_WB_B`` sampled angular velocity in B [rad/s] (3); ``q_WB`` sampled
-    orientation quaternion [qw, qx, qy, qz] (4).
+    orientation quaternion [qw, qx, qy, qz] (4); with l1_input, ``l1`` the current chain
+    length [m] (1), e.g. the crane's winch reading.
     Output ports: ``propeller_wrench_B`` [F (N, 3); T (N m, 3)] in B, held (6); ``w_lp_B``
     the filter state after the last update [rad/s] (3).
     Numeric parameters: DampingGains.vector(), then [tau] [s]. The period [s] is structure.
+
+    With l1_input the law uses the l1 read at each sample instead of the gains' l1. With a
+    schedule (a table {l1, Kv, Kw, cutoff_hz}, drake_systems.scheduled_gains) Kv, Kw and
+    the filter's cut-off also follow it, interpolated at that l1 (tau is then not used).
     """
 
     def __init__(self, gains: DampingGains | None = None, tau: float = 0.338,
-                 period: float = 1.0 / 400.0):
+                 period: float = 1.0 / 400.0, *, l1_input: bool = False,
+                 schedule: dict | None = None):
         super().__init__()
         self._gains = (gains or DampingGains()).validate()
         check_positive("tau", tau)
         check_positive("period", period)
         self.period = float(period)
+        self._schedule = None
+        if schedule is not None:
+            from drake_systems.scheduled_gains import check_schedule_table
+
+            self._schedule = check_schedule_table(schedule)
+            l1_input = True
         self.DeclareNumericParameter(BasicVector(self._gains.vector()))
         self.DeclareNumericParameter(BasicVector([float(tau)]))
         self.w_input = self.DeclareVectorInputPort("w_WB_B", 3)
         self.q_input = self.DeclareVectorInputPort("q_WB", 4)
+        self.l1_input = self.DeclareVectorInputPort("l1", 1) if l1_input else None
         filter_index = self.DeclareDiscreteState(3)
         wrench_index = self.DeclareDiscreteState(6)
         self.wrench_output = self.DeclareStateOutputPort("propeller_wrench_B", wrench_index)
@@ -232,7 +245,16 @@ class DiscreteImuDampingController(LeafSystem):
 
     def _update(self, context, discrete_state):
         p = context.get_numeric_parameter(0).value()
-        a = math.exp(-self.period / context.get_numeric_parameter(1).GetAtIndex(0))
+        tau = context.get_numeric_parameter(1).GetAtIndex(0)
+        if self.l1_input is not None:
+            p = p.copy()
+            p[2] = self.l1_input.Eval(context)[0]
+            if self._schedule is not None:
+                table = self._schedule
+                p[0] = np.interp(p[2], table["l1"], table["Kv"])
+                p[1] = np.interp(p[2], table["l1"], table["Kw"])
+                tau = 1.0 / (2.0 * math.pi * np.interp(p[2], table["l1"], table["cutoff_hz"]))
+        a = math.exp(-self.period / tau)
         w = self.w_input.Eval(context)
         qw, qx, qy, qz = self.q_input.Eval(context)
         x = context.get_discrete_state(0).value()

@@ -16,6 +16,7 @@ from diagrams.closed_loop import (
     simulate,
 )
 from diagrams.config import ClosedLoopConfig, apply_gains_file, load_config
+from diagrams.crane_arm import close_fmus
 from drake_systems.validation import ConfigError
 from scenarios import results
 
@@ -100,15 +101,18 @@ def run(config: ClosedLoopConfig, out: Path, name: str, *, csv_every: int = 1):
     is written.
     """
     closed_loop = build_closed_loop(config)
-    simulator = make_simulator(closed_loop)
-    start = time.perf_counter()
     try:
-        trajectories = simulate(closed_loop, simulator=simulator)
-    except SimulationFault as fault:
-        path = results.write_csv(out / f"{name}_partial.csv", fault.logs, every=csv_every)
-        raise SimulationFault(f"{name}: {fault} (signals up to then in {path})", fault.time,
-                              fault.logs) from fault
-    seconds = time.perf_counter() - start
+        simulator = make_simulator(closed_loop)
+        start = time.perf_counter()
+        try:
+            trajectories = simulate(closed_loop, simulator=simulator)
+        except SimulationFault as fault:
+            path = results.write_csv(out / f"{name}_partial.csv", fault.logs, every=csv_every)
+            raise SimulationFault(f"{name}: {fault} (signals up to then in {path})", fault.time,
+                                  fault.logs) from fault
+        seconds = time.perf_counter() - start
+    finally:
+        close_fmus(closed_loop.systems)  # terminate and free the FMUs of the run, if any
     results.write_csv(out / f"{name}.csv", trajectories, every=csv_every)
     return trajectories, seconds
 

@@ -29,13 +29,18 @@ def apply_crane_arm(config: ClosedLoopConfig, args, crane_parameters: dict,
 
 
 def run_controllers(scenario: str, config: ClosedLoopConfig, kinds, out, *, onset: float,
-                    csv_every: int = 1, title: str = "") -> dict:
-    """Run each controller kind, write CSV per run, the plot and summary.json; return metrics."""
-    runs, summary = {}, {}
-    for kind in kinds:
-        trajectories, seconds = run(with_controller(config, kind), out, kind,
-                                    csv_every=csv_every)
-        runs[label(kind)] = trajectories
+                    csv_every: int = 1, title: str = "", variants: dict | None = None) -> dict:
+    """Run each controller kind, write CSV per run, the plot and summary.json; return metrics.
+
+    variants: more runs, name -> (label, configuration), after the kinds.
+    """
+    runs, summary, labels = {}, {}, {}
+    todo = [(kind, label(kind), with_controller(config, kind)) for kind in kinds]
+    todo += [(name, text, variant) for name, (text, variant) in (variants or {}).items()]
+    for kind, text, variant in todo:
+        trajectories, seconds = run(variant, out, kind, csv_every=csv_every)
+        labels[kind] = text
+        runs[text] = trajectories
         metrics = results.swing_metrics(trajectories, onset=onset)
         metrics["wall_time_s"] = seconds
         metrics["real_time_factor"] = config.simulation.duration / seconds
@@ -45,6 +50,6 @@ def run_controllers(scenario: str, config: ClosedLoopConfig, kinds, out, *, onse
         "scenario": scenario, "crane": config.crane.source, "arm": config.arm.source,
         "controllers": summary, "cutoff_hz": config.cutoff_hz(),
         "config": results.config_dict(config)})
-    print(results.format_table({label(k): v for k, v in summary.items()}))
+    print(results.format_table({labels[k]: v for k, v in summary.items()}))
     print(f"results in {out}")
     return summary

@@ -4,7 +4,9 @@ Metrics (per controller), all computed from the logged signals:
 - swing angle: the tilt of the platform's z axis (link 2) from the vertical [deg], from the
   IMU/AHRS orientation q_WB (exact: the AHRS passes the orientation through without noise);
 - settling time: from the disturbance onset to the last time the swing angle exceeds 5% of
-  its first peak amplitude [s] (None when it still does at the end of the run);
+  its first peak amplitude [s] (None when it still does at the end of the run); the first
+  peak is the first local maximum after the onset that reaches 20% of the largest swing
+  after it (noise ripples do not count);
 - peak |F| [N] and |T| [N m] of the propeller wrench;
 - control energy: integral of F.F [N^2 s] and of T.T [N^2 m^2 s] (trapezoidal rule);
 - final amplitude: the largest swing angle over the last `final_window` seconds [deg].
@@ -45,10 +47,13 @@ def swing_angle_deg(trajectories: Trajectories) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(cos_tilt, -1.0, 1.0)))
 
 
-def first_peak(values: np.ndarray) -> int | None:
-    """Index of the first local maximum of a sampled signal (None if there is none)."""
-    rising = np.flatnonzero((values[1:-1] >= values[:-2]) & (values[1:-1] > values[2:]))
-    return int(rising[0]) + 1 if len(rising) else None
+def first_peak(values: np.ndarray, *, significance: float = 0.2) -> int | None:
+    """Index of the first local maximum of a sampled signal that reaches `significance` times
+    its largest value (so that sensor-noise ripples before the swing builds up do not count);
+    None if there is none."""
+    peaks = np.flatnonzero((values[1:-1] >= values[:-2]) & (values[1:-1] > values[2:])) + 1
+    peaks = peaks[values[peaks] >= significance * values.max()] if len(peaks) else peaks
+    return int(peaks[0]) if len(peaks) else None
 
 
 def swing_metrics(trajectories: Trajectories, onset: float = 0.0,

@@ -29,4 +29,7 @@ def test_scenario_writes_results(module, extra, use_fmus, fmus, tmp_path):
     assert module.main(argv) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["crane"] == crane and summary["arm"] == arm
-    assert list(tmp_path.glob("*.png")) and len(list(tmp_path.glob("*.csv"))) == 2
+    runs = 3 if module is winch else 2  # winch: passive, fixed and scheduled gains
+    assert list(tmp_path.glob("*.png")) and len(list(tmp_path.glob("*.csv"))) == runs
+    if module is winch:
+        assert set(summary["controllers"]) == {"off", "proposed", "scheduled"}
