@@ -46,6 +46,7 @@ from pydrake.multibody.tree import (
     BallRpyJoint,
     FixedOffsetFrame,
     PrismaticJoint,
+    PrismaticSpring,
     RevoluteJoint,
     SpatialInertia,
     UnitInertia,
@@ -62,8 +63,11 @@ CHAIN_AXIAL_FREQUENCY_HZ = 20.0  # [Hz] axial mode of the chain with the hook an
 CHAIN_AXIAL_DAMPING_RATIO = 0.7  # [1]
 
 
-def add_crane_multibody_plant(params: SamParameters) -> MultibodyPlant:
-    """The finalised MultibodyPlant with the chain_length prismatic joint (module docstring)."""
+def add_crane_multibody_plant(params: SamParameters, stiffness: float = 0.0,
+                              damping: float = 0.0) -> MultibodyPlant:
+    """The finalised MultibodyPlant with the chain_length prismatic joint (module docstring):
+    the chain's axial stiffness k (a PrismaticSpring about s = 0) and damping c (the joint's)
+    are in the plant; the winch's share of the chain force is an input (WinchChainForce)."""
     params.validate()
     plant = MultibodyPlant(0.0)
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.g])
@@ -80,8 +84,11 @@ def add_crane_multibody_plant(params: SamParameters) -> MultibodyPlant:
     plant.AddJoint(UniversalJoint("joint1", plant.world_frame(), chain.body_frame(),
                                   params.joint1_damping))
     length = plant.AddJoint(PrismaticJoint("chain_length", chain.body_frame(),
-                                           chain_end.body_frame(), [0.0, 0.0, -1.0]))
+                                           chain_end.body_frame(), [0.0, 0.0, -1.0],
+                                           damping=damping))
     length.set_default_translation(params.l1)
+    if stiffness > 0.0:
+        plant.AddForceElement(PrismaticSpring(length, 0.0, stiffness))
     plant.AddJoint(RevoluteJoint("hook_spin", chain_end.body_frame(), hook.body_frame(),
                                  [0.0, 0.0, 1.0], params.hook_spin_damping))
     platform_top = plant.AddFrame(
@@ -133,15 +140,20 @@ class SuspensionInertialForce(LeafSystem):
         output.set_value(forces)
 
 
-class ElasticWinchChain(LeafSystem):
-    """The generalised force of the elastic chain on the chain_length coordinate s.
+class WinchChainForce(LeafSystem):
+    """The winch's share of the elastic chain's generalised force on the chain_length
+    coordinate s:
 
         f_s = k (l1 - s) + c (l1_dot - ds/dt) - preload
+            = [k l1 + c l1_dot - preload]  -  k s  -  c ds/dt
 
-    Input ports: ``state`` the MultibodyPlant state (nq + nv); ``winch`` [l1 (m), l1_dot
-    (m/s)] (2).
-    Output port: ``generalized_force`` (nv), f_s [N] at the chain_length velocity, zero
-    elsewhere.
+    The bracket depends on the winch only: this system computes it, so it is evaluated once
+    per winch sample, not at every derivative evaluation. The -k s and -c ds/dt parts are
+    Drake's (C++) PrismaticSpring and the prismatic joint's damping.
+
+    Input port: ``winch`` [l1 (m), l1_dot (m/s)] (2).
+    Output port: ``generalized_force`` (nv): the bracket [N] at the chain_length velocity,
+    zero elsewhere.
     Numeric parameters: [k (N/m), c (N s/m), preload (N)].
     """
 
@@ -149,13 +161,9 @@ class ElasticWinchChain(LeafSystem):
                  preload: float):
         super().__init__()
         joint = plant.GetJointByName("chain_length")
-        self._q_index = joint.position_start()
-        self._v_index = plant.num_positions() + joint.velocity_start()
         self._nv = plant.num_velocities()
         self._v_slot = joint.velocity_start()
         self.DeclareNumericParameter(BasicVector([stiffness, damping, preload]))
-        self.state_input = self.DeclareVectorInputPort(
-            "state", plant.num_positions() + plant.num_velocities())
         self.winch_input = self.DeclareVectorInputPort("winch", 2)
         self.force_output = self.DeclareVectorOutputPort(
             "generalized_force", self._nv, self._calc_force,
@@ -164,11 +172,9 @@ class ElasticWinchChain(LeafSystem):
 
     def _calc_force(self, context, output):
         k, c, preload = context.get_numeric_parameter(0).value()
-        x = self.state_input.Eval(context)
         l1, l1_dot = self.winch_input.Eval(context)
         force = np.zeros(self._nv)
-        force[self._v_slot] = (k * (l1 - x[self._q_index]) + c * (l1_dot - x[self._v_index])
-                               - preload)
+        force[self._v_slot] = k * l1 + c * l1_dot - preload
         output.SetFromVector(force)
 
 
@@ -198,7 +204,9 @@ def make_crane_sam_plant(params: SamParameters,
 
     params = params.validate()
     builder = DiagramBuilder()
-    plant = builder.AddNamedSystem("multibody_plant", add_crane_multibody_plant(params))
+    k, c, preload = chain_spring_constants(params, chain_axial_frequency_hz,
+                                           chain_axial_damping_ratio)
+    plant = builder.AddNamedSystem("multibody_plant", add_crane_multibody_plant(params, k, c))
     platform = plant.GetBodyByName("platform")
     hook = plant.GetBodyByName("hook")
     adder = builder.AddNamedSystem("wrench_sum", Adder(3, 6))
@@ -213,10 +221,7 @@ def make_crane_sam_plant(params: SamParameters,
     builder.Connect(propellers.get_spatial_forces_output_port(), forces.get_input_port(0))
     builder.Connect(inertial.forces_output, forces.get_input_port(1))
     builder.Connect(forces.get_output_port(), plant.get_applied_spatial_force_input_port())
-    k, c, preload = chain_spring_constants(params, chain_axial_frequency_hz,
-                                           chain_axial_damping_ratio)
-    chain = builder.AddNamedSystem("elastic_chain", ElasticWinchChain(plant, k, c, preload))
-    builder.Connect(plant.get_state_output_port(), chain.state_input)
+    chain = builder.AddNamedSystem("elastic_chain", WinchChainForce(plant, k, c, preload))
     builder.Connect(chain.force_output, plant.get_applied_generalized_force_input_port())
 
     gyro = builder.AddNamedSystem("gyroscope", Gyroscope(platform, RigidTransform()))
