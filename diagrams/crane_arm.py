@@ -124,9 +124,8 @@ def add_crane_and_arm(builder, config, sam, plant, log, period: float) -> dict:
         crane = FmuBlock.from_contract(crane_config.source, "crane",
                                        parameters=crane_config.parameters, step_size=crane_step,
                                        name="crane_fmu")
-        if crane.HasInputPort("f_S_W"):  # the plant does not compute the chain force
-            zero = builder.AddNamedSystem("crane_chain_force", ConstantVectorSource(np.zeros(3)))
-            builder.Connect(zero.get_output_port(), crane.GetInputPort("f_S_W"))
+        if crane.HasInputPort("f_S_W"):  # the chain's pull on the crane tip
+            builder.Connect(plant.GetOutputPort("f_S_W"), crane.GetInputPort("f_S_W"))
     else:
         crane = None
     if crane is not None:

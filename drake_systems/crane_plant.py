@@ -178,6 +178,44 @@ class WinchChainForce(LeafSystem):
         output.SetFromVector(force)
 
 
+class ChainForceOnCrane(LeafSystem):
+    """The force of the chain on the crane tip S, in W: its tension along the chain, from S
+    towards the hook,
+
+        f_S_W = T u_W,   T = preload - k (l1 - s) - c (l1_dot - ds/dt),   u_W = R_WC [0, 0, -1]
+
+    (T = (m1 + m2) g for a chain hanging at rest; C is the chain body's frame).
+
+    Input ports: ``state`` the MultibodyPlant state (nq + nv); ``winch`` [l1 (m), l1_dot
+    (m/s)] (2). Output port: ``f_S_W`` [N] (3).
+    """
+
+    def __init__(self, plant: MultibodyPlant, stiffness: float, damping: float,
+                 preload: float):
+        super().__init__()
+        joint1 = plant.GetJointByName("joint1")
+        length = plant.GetJointByName("chain_length")
+        self._angles = joint1.position_start()
+        self._s = length.position_start()
+        self._ds = plant.num_positions() + length.velocity_start()
+        self._constants = (float(stiffness), float(damping), float(preload))
+        self.state_input = self.DeclareVectorInputPort(
+            "state", plant.num_positions() + plant.num_velocities())
+        self.winch_input = self.DeclareVectorInputPort("winch", 2)
+        self.force_output = self.DeclareVectorOutputPort(
+            "f_S_W", 3, self._calc_force, prerequisites_of_calc={self.all_input_ports_ticket()})
+
+    def _calc_force(self, context, output):
+        k, c, preload = self._constants
+        x = self.state_input.Eval(context)
+        l1, l1_dot = self.winch_input.Eval(context)
+        tension = preload - k * (l1 - x[self._s]) - c * (l1_dot - x[self._ds])
+        # joint1: R_WC = Rx(a) Ry(b), so R_WC [0, 0, -1] = -(third column).
+        a, b = x[self._angles], x[self._angles + 1]
+        u = -np.array([math.sin(b), -math.sin(a) * math.cos(b), math.cos(a) * math.cos(b)])
+        output.SetFromVector(tension * u)
+
+
 def chain_spring_constants(params: SamParameters,
                            frequency_hz: float = CHAIN_AXIAL_FREQUENCY_HZ,
                            damping_ratio: float = CHAIN_AXIAL_DAMPING_RATIO):
@@ -198,7 +236,7 @@ def make_crane_sam_plant(params: SamParameters,
     (6), all [F (N); T (N m)] in B at Bo; ``a_WS_W`` suspension point acceleration [m/s2]
     (3); ``winch`` [l1 (m); l1_dot (m/s)] (2).
     Output ports: those of the default plant, with the longer state (crane_state_names)
-    and positions relative to S.
+    and positions relative to S; and ``f_S_W`` the chain's force on the crane tip [N] (3).
     """
     from drake_systems.sam_plant import PlatformKinematics, SamPlant, _wrench_basis
 
@@ -223,6 +261,9 @@ def make_crane_sam_plant(params: SamParameters,
     builder.Connect(forces.get_output_port(), plant.get_applied_spatial_force_input_port())
     chain = builder.AddNamedSystem("elastic_chain", WinchChainForce(plant, k, c, preload))
     builder.Connect(chain.force_output, plant.get_applied_generalized_force_input_port())
+    on_crane = builder.AddNamedSystem("chain_force_on_crane",
+                                      ChainForceOnCrane(plant, k, c, preload))
+    builder.Connect(plant.get_state_output_port(), on_crane.state_input)
 
     gyro = builder.AddNamedSystem("gyroscope", Gyroscope(platform, RigidTransform()))
     builder.Connect(plant.get_body_poses_output_port(), gyro.get_body_poses_input_port())
@@ -238,6 +279,8 @@ def make_crane_sam_plant(params: SamParameters,
     builder.ExportInput(adder.get_input_port(2), "arm_wrench_B")
     builder.ExportInput(inertial.acceleration_input, "a_WS_W")
     builder.ExportInput(chain.winch_input, "winch")
+    builder.ConnectToSame(chain.winch_input, on_crane.winch_input)
+    builder.ExportOutput(on_crane.force_output, "f_S_W")
     builder.ExportOutput(plant.get_state_output_port(), "state")
     builder.ExportOutput(gyro.get_measurement_output_port(), "w_WB_B")
     builder.ExportOutput(kinematics.pose_port, "platform_pose")

@@ -174,3 +174,34 @@ def test_winch_pays_in_and_the_swing_has_the_new_frequency():
     slow_6, _ = mode_frequencies_hz(params.m1, params.m2, 6.0, params.l2, params.g)
     assert 1.0 / period == pytest.approx(slow, rel=0.03)
     assert abs(1.0 / period - slow_6) > 0.1 * slow_6  # and clearly not the 6 m one
+
+
+def test_chain_force_on_the_crane_tip_is_the_tension_along_the_chain():
+    """At rest the chain pulls the crane tip down with the weight of hook and platform; for a
+    deflected chain the pull points from S to the hook, and its size is the tension."""
+    import numpy as np
+
+    from drake_systems.parameters import SamParameters
+    from drake_systems.sam_plant import make_sam_plant, set_joint_angles
+
+    params = SamParameters()
+    sam = make_sam_plant(params, crane_inputs=True)
+    diagram = sam.diagram
+    context = diagram.CreateDefaultContext()
+    for i in range(diagram.num_input_ports()):
+        port = diagram.get_input_port(i)
+        value = [params.l1, 0.0] if port.get_name() == "winch" else np.zeros(port.size())
+        port.FixValue(context, value)
+    weight = (params.m1 + params.m2) * params.g
+    np.testing.assert_allclose(diagram.GetOutputPort("f_S_W").Eval(context), [0, 0, -weight],
+                               atol=1e-9)
+    rng = np.random.default_rng(4)
+    hook = sam.plant.GetBodyByName("hook")
+    for _ in range(5):
+        set_joint_angles(sam, context, joint1_xy=rng.uniform(-0.6, 0.6, 2))
+        force = diagram.GetOutputPort("f_S_W").Eval(context)
+        p_WH = sam.plant.EvalBodyPoseInWorld(sam.plant.GetMyContextFromRoot(context),
+                                            hook).translation()
+        np.testing.assert_allclose(force / np.linalg.norm(force), p_WH / np.linalg.norm(p_WH),
+                                   atol=1e-12)
+        assert np.linalg.norm(force) == pytest.approx(weight, rel=1e-12)
