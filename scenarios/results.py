@@ -1,8 +1,12 @@
 """Results of a scenario run: the output folder, CSV time series, metrics, plots, summary.
 
 Metrics (per controller), all computed from the logged signals:
-- swing angle: the tilt of the platform's z axis (link 2) from the vertical [deg], from the
-  IMU/AHRS orientation q_WB (exact: the AHRS passes the orientation through without noise);
+- swing angle: the angle of the platform's z axis (link 2) from its rest direction [deg],
+  from the IMU/AHRS orientation q_WB (exact: the AHRS passes the orientation through without
+  noise). The rest direction is the vertical, or, where the arm has moved the platform's
+  centre of mass and the platform comes to rest tilted, the mean direction of the last
+  `final_window` seconds (`rest_direction`): the swing is measured about where the platform
+  settles;
 - settling time: from the disturbance onset to the last time the swing angle exceeds 5% of
   its first peak amplitude [s] (None when it still does at the end of the run); the first
   peak is the first local maximum after the onset that reaches 20% of the largest swing
@@ -40,11 +44,32 @@ def output_dir(scenario: str, out: str | None) -> Path:
     return path
 
 
-def swing_angle_deg(trajectories: Trajectories) -> np.ndarray:
-    """Tilt of the platform z axis from the vertical [deg], from the logged q_WB."""
-    q = trajectories["imu_q"]
-    cos_tilt = 1.0 - 2.0 * (q[:, 1] ** 2 + q[:, 2] ** 2)
-    return np.degrees(np.arccos(np.clip(cos_tilt, -1.0, 1.0)))
+def platform_z_axis(trajectories: Trajectories) -> np.ndarray:
+    """The platform's z axis in W (unit vectors, one row per sample), from the logged q_WB."""
+    qw, qx, qy, qz = trajectories["imu_q"].T
+    return np.column_stack([2 * (qx * qz + qw * qy), 2 * (qy * qz - qw * qx),
+                            1 - 2 * (qx * qx + qy * qy)])
+
+
+def rest_direction(trajectories: Trajectories, final_window: float = 5.0,
+                   tilt_threshold_deg: float = 0.5) -> np.ndarray:
+    """Where the platform's z axis rests: the vertical, unless its mean over the last
+    `final_window` seconds is tilted by more than `tilt_threshold_deg` (the arm has moved the
+    centre of mass), then that mean."""
+    t = trajectories.time
+    mean = platform_z_axis(trajectories)[t >= t[-1] - final_window].mean(axis=0)
+    mean /= np.linalg.norm(mean)
+    if np.degrees(np.arccos(np.clip(mean[2], -1.0, 1.0))) <= tilt_threshold_deg:
+        return np.array([0.0, 0.0, 1.0])
+    return mean
+
+
+def swing_angle_deg(trajectories: Trajectories, reference: np.ndarray | None = None
+                    ) -> np.ndarray:
+    """Angle of the platform z axis from `reference` (default: the vertical) [deg]."""
+    reference = np.array([0.0, 0.0, 1.0]) if reference is None else reference
+    cos_angle = platform_z_axis(trajectories) @ reference
+    return np.degrees(np.arccos(np.clip(cos_angle, -1.0, 1.0)))
 
 
 def first_peak(values: np.ndarray, *, significance: float = 0.2) -> int | None:
@@ -60,7 +85,7 @@ def swing_metrics(trajectories: Trajectories, onset: float = 0.0,
                   final_window: float = 5.0) -> dict:
     """The metrics of the module docstring for one run."""
     t = trajectories.time
-    angle = swing_angle_deg(trajectories)
+    angle = swing_angle_deg(trajectories, rest_direction(trajectories, final_window))
     after = t >= onset
     t_after, angle_after = t[after], angle[after]
     peak_index = first_peak(angle_after)
@@ -156,13 +181,14 @@ def plot_runs(path: Path, runs: dict[str, Trajectories], title: str) -> Path:
     figure, axes = plt.subplots(4, 1, figsize=(10, 11), sharex=True)
     for name, trajectories in runs.items():
         t = trajectories.time
-        axes[0].plot(t, swing_angle_deg(trajectories), label=name)
+        axes[0].plot(t, swing_angle_deg(trajectories, rest_direction(trajectories)),
+                     label=name)
         w = trajectories["imu_w"]
         axes[1].plot(t, np.degrees(np.hypot(w[:, 0], w[:, 1])), label=name)
         wrench = trajectories["wrench"]
         axes[2].plot(t, np.linalg.norm(wrench[:, :3], axis=1), label=name)
         axes[3].plot(t, np.linalg.norm(wrench[:, 3:], axis=1), label=name)
-    axes[0].set_ylabel("swing angle [deg]")
+    axes[0].set_ylabel("swing angle from rest [deg]")
     axes[1].set_ylabel("|w_xy| measured [deg/s]")
     axes[2].set_ylabel("|F| [N]")
     axes[3].set_ylabel("|T| [N m]")
