@@ -40,7 +40,6 @@ from pydrake.multibody.plant import (
     ExternallyAppliedSpatialForce,
     ExternallyAppliedSpatialForceMultiplexer,
     MultibodyPlant,
-    Propeller,
 )
 from pydrake.multibody.tree import (
     BallRpyJoint,
@@ -53,8 +52,6 @@ from pydrake.multibody.tree import (
     UniversalJoint,
 )
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Adder
-from pydrake.systems.sensors import Gyroscope
 
 from drake_systems.parameters import SamParameters
 from drake_systems.validation import check_positive, check_range
@@ -238,7 +235,11 @@ def make_crane_sam_plant(params: SamParameters,
     Output ports: those of the default plant, with the longer state (crane_state_names)
     and positions relative to S; and ``f_S_W`` the chain's force on the crane tip [N] (3).
     """
-    from drake_systems.sam_plant import PlatformKinematics, SamPlant, _wrench_basis
+    from drake_systems.sam_plant import (
+        SamPlant,
+        add_platform_wrench_inputs,
+        export_platform_outputs,
+    )
 
     params = params.validate()
     builder = DiagramBuilder()
@@ -247,11 +248,8 @@ def make_crane_sam_plant(params: SamParameters,
     plant = builder.AddNamedSystem("multibody_plant", add_crane_multibody_plant(params, k, c))
     platform = plant.GetBodyByName("platform")
     hook = plant.GetBodyByName("hook")
-    adder = builder.AddNamedSystem("wrench_sum", Adder(3, 6))
-    propellers = builder.AddNamedSystem("wrench_to_spatial_force",
-                                        Propeller(_wrench_basis(platform.index())))
-    builder.Connect(adder.get_output_port(), propellers.get_command_input_port())
-    builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
+    propellers = add_platform_wrench_inputs(
+        builder, plant, ("propeller_wrench_B", "disturbance_wrench_B", "arm_wrench_B"))
     inertial = builder.AddNamedSystem("suspension_inertial_force", SuspensionInertialForce(
         [(hook.index(), params.m1), (platform.index(), params.m2)]))
     forces = builder.AddNamedSystem("spatial_force_sum",
@@ -264,31 +262,11 @@ def make_crane_sam_plant(params: SamParameters,
     on_crane = builder.AddNamedSystem("chain_force_on_crane",
                                       ChainForceOnCrane(plant, k, c, preload))
     builder.Connect(plant.get_state_output_port(), on_crane.state_input)
-
-    gyro = builder.AddNamedSystem("gyroscope", Gyroscope(platform, RigidTransform()))
-    builder.Connect(plant.get_body_poses_output_port(), gyro.get_body_poses_input_port())
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    gyro.get_body_velocities_input_port())
-    kinematics = builder.AddNamedSystem("platform_kinematics",
-                                        PlatformKinematics(int(platform.index())))
-    builder.Connect(plant.get_body_poses_output_port(), kinematics.poses_port)
-    builder.Connect(plant.get_body_spatial_velocities_output_port(), kinematics.velocities_port)
-
-    builder.ExportInput(adder.get_input_port(0), "propeller_wrench_B")
-    builder.ExportInput(adder.get_input_port(1), "disturbance_wrench_B")
-    builder.ExportInput(adder.get_input_port(2), "arm_wrench_B")
     builder.ExportInput(inertial.acceleration_input, "a_WS_W")
     builder.ExportInput(chain.winch_input, "winch")
     builder.ConnectToSame(chain.winch_input, on_crane.winch_input)
+    export_platform_outputs(builder, plant)
     builder.ExportOutput(on_crane.force_output, "f_S_W")
-    builder.ExportOutput(plant.get_state_output_port(), "state")
-    builder.ExportOutput(gyro.get_measurement_output_port(), "w_WB_B")
-    builder.ExportOutput(kinematics.pose_port, "platform_pose")
-    builder.ExportOutput(kinematics.velocity_port, "platform_spatial_velocity")
-    builder.ExportOutput(kinematics.v_B_port, "v_WBo_B")
-    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
-    builder.ExportOutput(plant.get_body_spatial_velocities_output_port(),
-                         "body_spatial_velocities")
     diagram = builder.Build()
     diagram.set_name("sam_crane_plant")
     return SamPlant(diagram=diagram, plant=plant, params=params)

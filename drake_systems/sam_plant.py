@@ -182,6 +182,44 @@ def PlatformKinematics_(T):
 PlatformKinematics = PlatformKinematics_[None]
 
 
+def add_platform_wrench_inputs(builder: DiagramBuilder, plant: MultibodyPlant,
+                               names: tuple[str, ...]) -> Propeller:
+    """Exported wrench inputs `names` (each [F; T] in B at Bo, 6), summed and turned into the
+    platform's world-frame spatial force by Propeller (module docstring). Returns the
+    Propeller; its spatial_forces output is the caller's to connect."""
+    platform = plant.GetBodyByName("platform")
+    adder = builder.AddNamedSystem("wrench_sum", Adder(len(names), 6))
+    propellers = builder.AddNamedSystem("wrench_to_spatial_force",
+                                        Propeller(_wrench_basis(platform.index())))
+    builder.Connect(adder.get_output_port(), propellers.get_command_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
+    for i, name in enumerate(names):
+        builder.ExportInput(adder.get_input_port(i), name)
+    return propellers
+
+
+def export_platform_outputs(builder: DiagramBuilder, plant: MultibodyPlant) -> None:
+    """The plant's exported outputs (see make_sam_plant): state, gyro, platform kinematics,
+    body poses and velocities."""
+    platform = plant.GetBodyByName("platform")
+    gyro = builder.AddNamedSystem("gyroscope", Gyroscope(platform, RigidTransform()))
+    builder.Connect(plant.get_body_poses_output_port(), gyro.get_body_poses_input_port())
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    gyro.get_body_velocities_input_port())
+    kinematics = builder.AddNamedSystem("platform_kinematics",
+                                        PlatformKinematics(int(platform.index())))
+    builder.Connect(plant.get_body_poses_output_port(), kinematics.poses_port)
+    builder.Connect(plant.get_body_spatial_velocities_output_port(), kinematics.velocities_port)
+    builder.ExportOutput(plant.get_state_output_port(), "state")
+    builder.ExportOutput(gyro.get_measurement_output_port(), "w_WB_B")
+    builder.ExportOutput(kinematics.pose_port, "platform_pose")
+    builder.ExportOutput(kinematics.velocity_port, "platform_spatial_velocity")
+    builder.ExportOutput(kinematics.v_B_port, "v_WBo_B")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(plant.get_body_spatial_velocities_output_port(),
+                         "body_spatial_velocities")
+
+
 @dataclass
 class SamPlant:
     """The 3-D plant diagram and handles into it."""
@@ -218,33 +256,11 @@ def make_sam_plant(params: SamParameters | None = None, crane_inputs: bool = Fal
         return make_crane_sam_plant(params)
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("multibody_plant", add_sam_multibody_plant(params))
-    platform = plant.GetBodyByName("platform")
-    adder = builder.AddNamedSystem("wrench_sum", Adder(2, 6))
-    propellers = builder.AddNamedSystem("wrench_to_spatial_force",
-                                        Propeller(_wrench_basis(platform.index())))
-    builder.Connect(adder.get_output_port(), propellers.get_command_input_port())
-    builder.Connect(plant.get_body_poses_output_port(), propellers.get_body_poses_input_port())
+    propellers = add_platform_wrench_inputs(builder, plant, ("propeller_wrench_B",
+                                                             "disturbance_wrench_B"))
     builder.Connect(propellers.get_spatial_forces_output_port(),
                     plant.get_applied_spatial_force_input_port())
-    gyro = builder.AddNamedSystem("gyroscope", Gyroscope(platform, RigidTransform()))
-    builder.Connect(plant.get_body_poses_output_port(), gyro.get_body_poses_input_port())
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                    gyro.get_body_velocities_input_port())
-    kinematics = builder.AddNamedSystem("platform_kinematics",
-                                        PlatformKinematics(int(platform.index())))
-    builder.Connect(plant.get_body_poses_output_port(), kinematics.poses_port)
-    builder.Connect(plant.get_body_spatial_velocities_output_port(), kinematics.velocities_port)
-
-    builder.ExportInput(adder.get_input_port(0), "propeller_wrench_B")
-    builder.ExportInput(adder.get_input_port(1), "disturbance_wrench_B")
-    builder.ExportOutput(plant.get_state_output_port(), "state")
-    builder.ExportOutput(gyro.get_measurement_output_port(), "w_WB_B")
-    builder.ExportOutput(kinematics.pose_port, "platform_pose")
-    builder.ExportOutput(kinematics.velocity_port, "platform_spatial_velocity")
-    builder.ExportOutput(kinematics.v_B_port, "v_WBo_B")
-    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
-    builder.ExportOutput(plant.get_body_spatial_velocities_output_port(),
-                         "body_spatial_velocities")
+    export_platform_outputs(builder, plant)
     diagram = builder.Build()
     diagram.set_name("sam_plant")
     return SamPlant(diagram=diagram, plant=plant, params=params)
