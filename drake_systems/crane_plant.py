@@ -61,12 +61,15 @@ CHAIN_AXIAL_DAMPING_RATIO = 0.7  # [1]
 
 
 def add_crane_multibody_plant(params: SamParameters, stiffness: float = 0.0,
-                              damping: float = 0.0) -> MultibodyPlant:
+                              damping: float = 0.0,
+                              plant: MultibodyPlant | None = None) -> MultibodyPlant:
     """The finalised MultibodyPlant with the chain_length prismatic joint (module docstring):
     the chain's axial stiffness k (a PrismaticSpring about s = 0) and damping c (the joint's)
-    are in the plant; the winch's share of the chain force is an input (WinchChainForce)."""
+    are in the plant; the winch's share of the chain force is an input (WinchChainForce).
+    Given a plant registered with a SceneGraph, the bodies get visual geometry as in
+    drake_systems.sam_plant.add_sam_multibody_plant."""
     params.validate()
-    plant = MultibodyPlant(0.0)
+    plant = MultibodyPlant(0.0) if plant is None else plant
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.g])
     chain = plant.AddRigidBody("chain", SpatialInertia.Zero())
     chain_end = plant.AddRigidBody("chain_end", SpatialInertia.Zero())
@@ -92,6 +95,10 @@ def add_crane_multibody_plant(params: SamParameters, stiffness: float = 0.0,
         FixedOffsetFrame("platform_top", platform.body_frame(), RigidTransform([0, 0, params.l2])))
     plant.AddJoint(BallRpyJoint("joint2", hook.body_frame(), platform_top,
                                 params.joint2_damping))
+    if plant.geometry_source_is_registered():
+        from drake_systems.sam_plant import _add_visual_geometry
+
+        _add_visual_geometry(plant, params, chain, hook, platform)
     plant.Finalize()
     return plant
 

@@ -40,6 +40,6 @@ def main(argv: list[str] | None = None) -> int:
     print(f"arm_jerk: moves from t = {args.jerk_start:g} s to {args.moves_end:g} s, "
           f"arm {args.arm}, crane {args.crane}")
     run_controllers("arm_jerk", config, kinds, out, onset=args.jerk_start,
-                    csv_every=args.csv_every,
+                    csv_every=args.csv_every, html=args.html,
                     title=f"arm jerks from t = {args.jerk_start:g} s ({args.arm})")
     return 0

@@ -29,10 +29,12 @@ def apply_crane_arm(config: ClosedLoopConfig, args, crane_parameters: dict,
 
 
 def run_controllers(scenario: str, config: ClosedLoopConfig, kinds, out, *, onset: float,
-                    csv_every: int = 1, title: str = "", variants: dict | None = None) -> dict:
+                    csv_every: int = 1, title: str = "", variants: dict | None = None,
+                    html: bool = False) -> dict:
     """Run each controller kind, write CSV per run, the plot and summary.json; return metrics.
 
-    variants: more runs, name -> (label, configuration), after the kinds.
+    variants: more runs, name -> (label, configuration), after the kinds. html: also a
+    Meshcat recording of the proposed controller's run (else the last run's).
     """
     runs, summary, labels = {}, {}, {}
     todo = [(kind, label(kind), with_controller(config, kind)) for kind in kinds]
@@ -46,6 +48,12 @@ def run_controllers(scenario: str, config: ClosedLoopConfig, kinds, out, *, onse
         metrics["real_time_factor"] = config.simulation.duration / seconds
         summary[kind] = metrics
     results.plot_runs(out / f"{scenario}.png", runs, title)
+    if html:
+        from scenarios.visualize import save_html
+
+        shown = "proposed" if "proposed" in labels else kind
+        save_html(next(v for k, _, v in todo if k == shown), runs[labels[shown]],
+                  out / f"{scenario}.html")
     results.write_json(out / "summary.json", {
         "scenario": scenario, "crane": config.crane.source, "arm": config.arm.source,
         "controllers": summary, "cutoff_hz": config.cutoff_hz(),

@@ -36,6 +36,6 @@ def main(argv: list[str] | None = None) -> int:
     print(f"crane_travel: {args.distance:g} m from t = {args.start:g} s, crane {args.crane}, "
           f"arm {args.arm}")
     run_controllers("crane_travel", config, ("off", "proposed"), out, onset=args.start,
-                    csv_every=args.csv_every,
+                    csv_every=args.csv_every, html=args.html,
                     title=f"crane travel {args.distance:g} m, l1 = {config.plant.l1:g} m")
     return 0

@@ -18,6 +18,8 @@ from pydrake.systems.framework import DiagramBuilder
 
 from diagrams.closed_loop import Trajectories
 from diagrams.config import ClosedLoopConfig
+from diagrams.crane_arm import uses_crane_inputs
+from drake_systems.crane_plant import add_crane_multibody_plant
 from drake_systems.sam_plant import add_sam_multibody_plant
 
 
@@ -40,7 +42,11 @@ def save_html(config: ClosedLoopConfig, trajectories: Trajectories, path: Path, 
               fps: float = 30.0, newtons_per_metre: float = 20.0) -> Path:
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-    add_sam_multibody_plant(config.plant, plant)
+    if uses_crane_inputs(config):
+        # positions relative to the suspension point S (the crane plant's frame)
+        add_crane_multibody_plant(config.plant, plant=plant)
+    else:
+        add_sam_multibody_plant(config.plant, plant)
     meshcat = Meshcat(MeshcatParams(host="localhost", port=None))
     visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
     diagram = builder.Build()
@@ -61,7 +67,7 @@ def save_html(config: ClosedLoopConfig, trajectories: Trajectories, path: Path, 
     wrench = trajectories["wrench"]
     for time, k in zip(times, indices, strict=True):
         context.SetTime(float(time))
-        plant.SetPositions(plant_context, state[k, :6])
+        plant.SetPositions(plant_context, state[k, :plant.num_positions()])
         diagram.ForcedPublish(context)
         X_WB = plant.EvalBodyPoseInWorld(plant_context, platform)
         R_WB = X_WB.rotation().matrix()

@@ -63,6 +63,6 @@ def main(argv: list[str] | None = None) -> int:
     scheduled.controller.kind = "proposed"
     variants = {"scheduled": ("proposed, scheduled gains", scheduled.validate())}
     run_controllers("winch", config, ("off", "proposed"), out, onset=onset,
-                    csv_every=args.csv_every, variants=variants,
+                    csv_every=args.csv_every, html=args.html, variants=variants,
                     title="winch 6 -> 4 -> 10 m: fixed and scheduled gains")
     return 0

@@ -88,3 +88,11 @@ def test_html_recording_is_self_contained(tmp_path):
     assert "<html" in html.lower() and "animation" in html
     # The viewer's code is inlined: no script is loaded from elsewhere.
     assert '<script src="http' not in html and "<script src='http" not in html
+
+
+def test_crane_scenario_html_replays_the_crane_plant(tmp_path):
+    from scenarios import crane_travel
+
+    assert crane_travel.main(["--duration", "2", "--start", "0.5", "--distance", "1.0",
+                              "--html", "--out", str(tmp_path)]) == 0
+    assert "animation" in (tmp_path / "crane_travel.html").read_text()
