@@ -27,7 +27,7 @@ from fmu.contracts import load_contract
 from fmu.packaging import build_fmu
 
 SOURCE_DIR = Path(__file__).resolve().parent / "sources"
-COMMON_SOURCES = ("sam_model.h",)
+COMMON_SOURCES = ("sam_model.h", "sam_wrapper.h")
 WRAPPER = {2: "sam_fmi2.c", 3: "sam_fmi3.c"}
 DEFAULT_STEP_SIZE = 1.0 / 400.0  # [s] the IMU and controller period of the closed loop
 CRANE_IDENTIFIER = "sam_crane"

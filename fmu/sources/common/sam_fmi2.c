@@ -8,6 +8,7 @@
 
 #include "fmi2Functions.h"
 #include "sam_model.h"
+#include "sam_wrapper.h"
 
 typedef struct {
     SamModelState state;
@@ -16,15 +17,28 @@ typedef struct {
     fmi2Boolean logging_on;
 } Instance;
 
-static const double start_values[SAM_MODEL_VARIABLE_COUNT] = SAM_MODEL_START_VALUES;
-static const int causalities[SAM_MODEL_VARIABLE_COUNT] = SAM_MODEL_CAUSALITIES;
-
 static void log_message(Instance *inst, fmi2Status status, const char *category,
                         const char *message) {
     if (inst && inst->callbacks.logger) {
         inst->callbacks.logger(inst->callbacks.componentEnvironment, inst->instance_name,
                                status, category, "%s", message);
     }
+}
+
+/* Info messages only when logging is on (errors are always logged). */
+static void log_info(Instance *inst, const char *category, const char *message) {
+    if (inst && inst->logging_on) log_message(inst, fmi2OK, category, message);
+}
+
+static void *allocate(const fmi2CallbackFunctions *callbacks, size_t size) {
+    if (callbacks->allocateMemory) return callbacks->allocateMemory(1, size);
+    return calloc(1, size);
+}
+
+static void release(const fmi2CallbackFunctions *callbacks, void *memory) {
+    if (!memory) return;
+    if (callbacks->freeMemory) callbacks->freeMemory(memory);
+    else free(memory);
 }
 
 static fmi2Status fail(Instance *inst, const char *function, const char *reason) {
@@ -68,7 +82,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     (void)fmuResourceLocation;
     (void)visible;
     Instance *inst;
-    if (!functions || !functions->allocateMemory || !functions->freeMemory) return NULL;
+    const char *name = instanceName ? instanceName : "";
+    if (!functions) return NULL;
     if (fmuType != fmi2CoSimulation) {
         if (functions->logger)
             functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
@@ -84,13 +99,13 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               SAM_MODEL_INSTANTIATION_TOKEN);
         return NULL;
     }
-    inst = (Instance *)functions->allocateMemory(1, sizeof(Instance));
+    inst = (Instance *)allocate(functions, sizeof(Instance));
     if (!inst) return NULL;
     memset(inst, 0, sizeof(Instance));
     inst->callbacks = *functions;
     inst->logging_on = loggingOn;
-    inst->instance_name = (char *)functions->allocateMemory(strlen(instanceName ? instanceName : "") + 1, 1);
-    if (inst->instance_name) strcpy(inst->instance_name, instanceName ? instanceName : "");
+    inst->instance_name = (char *)allocate(functions, strlen(name) + 1);
+    if (inst->instance_name) strcpy(inst->instance_name, name);
     memcpy(inst->state.values, start_values, sizeof start_values);
     inst->state.outputs_valid = 0;
     inst->state.phase = SAM_PHASE_INSTANTIATED;
@@ -100,9 +115,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 void fmi2FreeInstance(fmi2Component c) {
     Instance *inst = (Instance *)c;
     if (!inst) return;
-    fmi2CallbackFreeMemory release = inst->callbacks.freeMemory;
-    if (inst->instance_name) release(inst->instance_name);
-    release(inst);
+    fmi2CallbackFunctions callbacks = inst->callbacks;
+    release(&callbacks, inst->instance_name);
+    release(&callbacks, inst);
 }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
@@ -116,8 +131,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
     if (!inst) return fmi2Error;
     if (inst->state.phase != SAM_PHASE_INSTANTIATED)
         return fail(inst, "fmi2SetupExperiment", "only allowed after fmi2Instantiate");
-    inst->state.values[0] = startTime;
-    inst->state.outputs_valid = 0;
+    if (!isfinite(startTime)) return fail(inst, "fmi2SetupExperiment", "startTime must be finite");
+    start_experiment(&inst->state, startTime);
     return fmi2OK;
 }
 
@@ -133,6 +148,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     Instance *inst = (Instance *)c;
     const char *message = "";
+    char text[128];
     if (!inst) return fmi2Error;
     if (inst->state.phase != SAM_PHASE_INITIALIZATION)
         return fail(inst, "fmi2ExitInitializationMode", "not in initialization mode");
@@ -142,6 +158,8 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     }
     inst->state.outputs_valid = 0;
     inst->state.phase = SAM_PHASE_STEP;
+    snprintf(text, sizeof text, "initialized at t = %.17g s", inst->state.values[0]);
+    log_info(inst, "logEvents", text);
     return refresh_outputs(inst, "fmi2ExitInitializationMode");
 }
 
@@ -169,12 +187,13 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     if (nvr > 0 && (!vr || !value)) return fail(inst, "fmi2GetReal", "null argument");
     if (inst->state.phase == SAM_PHASE_ERROR)
         return fail(inst, "fmi2GetReal", "the FMU is in the error state");
-    if (inst->state.phase == SAM_PHASE_STEP || inst->state.phase == SAM_PHASE_INITIALIZATION) {
-        if (refresh_outputs(inst, "fmi2GetReal") != fmi2OK) return fmi2Error;
-    }
+    if (refresh_outputs(inst, "fmi2GetReal") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) {
-        if (vr[i] >= SAM_MODEL_VARIABLE_COUNT)
-            return fail(inst, "fmi2GetReal", "value reference out of range");
+        if (!is_variable(vr[i])) {
+            char text[80];
+            snprintf(text, sizeof text, "unknown value reference %u", (unsigned)vr[i]);
+            return fail(inst, "fmi2GetReal", text);
+        }
         value[i] = inst->state.values[vr[i]];
     }
     return fmi2OK;
@@ -186,23 +205,13 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     size_t i;
     if (!inst) return fmi2Error;
     if (nvr > 0 && (!vr || !value)) return fail(inst, "fmi2SetReal", "null argument");
+    if (inst->state.phase == SAM_PHASE_TERMINATED)
+        return fail(inst, "fmi2SetReal", "not allowed after fmi2Terminate");
     for (i = 0; i < nvr; i++) {
-        char text[160];
-        if (vr[i] >= SAM_MODEL_VARIABLE_COUNT)
-            return fail(inst, "fmi2SetReal", "value reference out of range");
-        if (causalities[vr[i]] == SAM_CAUSALITY_OUTPUT ||
-            causalities[vr[i]] == SAM_CAUSALITY_INDEPENDENT) {
-            snprintf(text, sizeof text, "value reference %u is not an input or parameter",
-                     (unsigned)vr[i]);
+        char text[384];
+        if (set_value(&inst->state, (unsigned)vr[i], value[i], text, sizeof text))
             return fail(inst, "fmi2SetReal", text);
-        }
-        if (!isfinite(value[i])) {
-            snprintf(text, sizeof text, "value reference %u: non-finite value", (unsigned)vr[i]);
-            return fail(inst, "fmi2SetReal", text);
-        }
-        inst->state.values[vr[i]] = value[i];
     }
-    inst->state.outputs_valid = 0;
     return fmi2OK;
 }
 
@@ -245,7 +254,7 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     SamModelState *copy;
     if (!inst || !FMUstate) return fmi2Error;
     copy = (SamModelState *)(*FMUstate);
-    if (!copy) copy = (SamModelState *)inst->callbacks.allocateMemory(1, sizeof(SamModelState));
+    if (!copy) copy = (SamModelState *)allocate(&inst->callbacks, sizeof(SamModelState));
     if (!copy) return fail(inst, "fmi2GetFMUstate", "out of memory");
     *copy = inst->state;
     *FMUstate = copy;
@@ -262,7 +271,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     Instance *inst = (Instance *)c;
     if (!inst || !FMUstate) return fmi2Error;
-    if (*FMUstate) inst->callbacks.freeMemory(*FMUstate);
+    release(&inst->callbacks, *FMUstate);
     *FMUstate = NULL;
     return fmi2OK;
 }
@@ -298,7 +307,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     if (magic != SAM_STATE_MAGIC)
         return fail(inst, "fmi2DeSerializeFMUstate", "not a serialized state of this FMU");
     copy = (SamModelState *)(*FMUstate);
-    if (!copy) copy = (SamModelState *)inst->callbacks.allocateMemory(1, sizeof(SamModelState));
+    if (!copy) copy = (SamModelState *)allocate(&inst->callbacks, sizeof(SamModelState));
     if (!copy) return fail(inst, "fmi2DeSerializeFMUstate", "out of memory");
     memcpy(copy, serializedState + sizeof magic, sizeof(SamModelState));
     *FMUstate = copy;
@@ -375,11 +384,17 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     Instance *inst = (Instance *)c;
     const char *message = "";
     int result;
-    char text[256];
+    char text[384];
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!inst) return fmi2Error;
     if (inst->state.phase != SAM_PHASE_STEP)
         return fail(inst, "fmi2DoStep", "not in step mode");
+#ifdef SAM_MODEL_OWNS_TIME
+    (void)message; (void)result;
+    if (sam_model_advance(inst->state.values, currentCommunicationPoint, communicationStepSize,
+                          text, sizeof text))
+        return fail(inst, "fmi2DoStep", text);
+#else
     if (!(communicationStepSize > 0.0))
         return fail(inst, "fmi2DoStep", "the communication step size must be > 0");
     if (fabs(currentCommunicationPoint - inst->state.values[0]) >
@@ -399,6 +414,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         return fail(inst, "fmi2DoStep", message);
     }
     inst->state.values[0] = currentCommunicationPoint + communicationStepSize;
+#endif
     inst->state.outputs_valid = 0;
     return refresh_outputs(inst, "fmi2DoStep");
 }
@@ -423,7 +439,10 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
     return unsupported(c, "fmi2GetIntegerStatus");
 }
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    (void)s; (void)value;
+    if (c && value && s == fmi2Terminated) {
+        *value = fmi2False; /* the FMU never asks to end the simulation */
+        return fmi2OK;
+    }
     return unsupported(c, "fmi2GetBooleanStatus");
 }
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {

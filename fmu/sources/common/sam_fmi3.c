@@ -8,6 +8,7 @@
 
 #include "fmi3Functions.h"
 #include "sam_model.h"
+#include "sam_wrapper.h"
 
 typedef struct {
     SamModelState state;
@@ -16,12 +17,14 @@ typedef struct {
     fmi3Boolean logging_on;
 } Instance;
 
-static const double start_values[SAM_MODEL_VARIABLE_COUNT] = SAM_MODEL_START_VALUES;
-static const int causalities[SAM_MODEL_VARIABLE_COUNT] = SAM_MODEL_CAUSALITIES;
-
 static void log_message(Instance *inst, fmi3Status status, const char *category,
                         const char *message) {
     if (inst && inst->log) inst->log(inst->environment, status, category, message);
+}
+
+/* Info messages only when logging is on (errors are always logged). */
+static void log_info(Instance *inst, const char *category, const char *message) {
+    if (inst && inst->logging_on) log_message(inst, fmi3OK, category, message);
 }
 
 static fmi3Status fail(Instance *inst, const char *function, const char *reason) {
@@ -127,8 +130,9 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
     if (!inst) return fmi3Error;
     if (inst->state.phase != SAM_PHASE_INSTANTIATED)
         return fail(inst, "fmi3EnterInitializationMode", "only allowed after instantiation");
-    inst->state.values[0] = startTime;
-    inst->state.outputs_valid = 0;
+    if (!isfinite(startTime))
+        return fail(inst, "fmi3EnterInitializationMode", "startTime must be finite");
+    start_experiment(&inst->state, startTime);
     inst->state.phase = SAM_PHASE_INITIALIZATION;
     return fmi3OK;
 }
@@ -136,6 +140,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     Instance *inst = (Instance *)instance;
     const char *message = "";
+    char text[128];
     if (!inst) return fmi3Error;
     if (inst->state.phase != SAM_PHASE_INITIALIZATION)
         return fail(inst, "fmi3ExitInitializationMode", "not in initialization mode");
@@ -145,6 +150,8 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     }
     inst->state.outputs_valid = 0;
     inst->state.phase = SAM_PHASE_STEP;
+    snprintf(text, sizeof text, "initialized at t = %.17g s", inst->state.values[0]);
+    log_info(inst, "logEvents", text);
     return refresh_outputs(inst, "fmi3ExitInitializationMode");
 }
 
@@ -179,12 +186,14 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
         return fail(inst, "fmi3GetFloat64", "null argument");
     if (inst->state.phase == SAM_PHASE_ERROR)
         return fail(inst, "fmi3GetFloat64", "the FMU is in the error state");
-    if (inst->state.phase == SAM_PHASE_STEP || inst->state.phase == SAM_PHASE_INITIALIZATION) {
-        if (refresh_outputs(inst, "fmi3GetFloat64") != fmi3OK) return fmi3Error;
-    }
+    if (refresh_outputs(inst, "fmi3GetFloat64") != fmi3OK) return fmi3Error;
     for (i = 0; i < nValueReferences; i++) {
-        if (valueReferences[i] >= SAM_MODEL_VARIABLE_COUNT)
-            return fail(inst, "fmi3GetFloat64", "value reference out of range");
+        if (!is_variable(valueReferences[i])) {
+            char text[80];
+            snprintf(text, sizeof text, "unknown value reference %u",
+                     (unsigned)valueReferences[i]);
+            return fail(inst, "fmi3GetFloat64", text);
+        }
         values[i] = inst->state.values[valueReferences[i]];
     }
     return fmi3OK;
@@ -199,24 +208,13 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
         return fail(inst, "fmi3SetFloat64", "nValues differs from nValueReferences (scalars only)");
     if (nValueReferences > 0 && (!valueReferences || !values))
         return fail(inst, "fmi3SetFloat64", "null argument");
+    if (inst->state.phase == SAM_PHASE_TERMINATED)
+        return fail(inst, "fmi3SetFloat64", "not allowed after fmi3Terminate");
     for (i = 0; i < nValueReferences; i++) {
-        char text[160];
-        fmi3ValueReference vr = valueReferences[i];
-        if (vr >= SAM_MODEL_VARIABLE_COUNT)
-            return fail(inst, "fmi3SetFloat64", "value reference out of range");
-        if (causalities[vr] == SAM_CAUSALITY_OUTPUT ||
-            causalities[vr] == SAM_CAUSALITY_INDEPENDENT) {
-            snprintf(text, sizeof text, "value reference %u is not an input or parameter",
-                     (unsigned)vr);
+        char text[384];
+        if (set_value(&inst->state, (unsigned)valueReferences[i], values[i], text, sizeof text))
             return fail(inst, "fmi3SetFloat64", text);
-        }
-        if (!isfinite(values[i])) {
-            snprintf(text, sizeof text, "value reference %u: non-finite value", (unsigned)vr);
-            return fail(inst, "fmi3SetFloat64", text);
-        }
-        inst->state.values[vr] = values[i];
     }
-    inst->state.outputs_valid = 0;
     return fmi3OK;
 }
 
@@ -529,7 +527,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     Instance *inst = (Instance *)instance;
     const char *message = "";
     int result;
-    char text[256];
+    char text[384];
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!inst) return fmi3Error;
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
@@ -538,6 +536,12 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     if (lastSuccessfulTime) *lastSuccessfulTime = inst->state.values[0];
     if (inst->state.phase != SAM_PHASE_STEP)
         return fail(inst, "fmi3DoStep", "not in step mode");
+#ifdef SAM_MODEL_OWNS_TIME
+    (void)message; (void)result;
+    if (sam_model_advance(inst->state.values, currentCommunicationPoint, communicationStepSize,
+                          text, sizeof text))
+        return fail(inst, "fmi3DoStep", text);
+#else
     if (!(communicationStepSize > 0.0))
         return fail(inst, "fmi3DoStep", "the communication step size must be > 0");
     if (fabs(currentCommunicationPoint - inst->state.values[0]) >
@@ -557,6 +561,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
         return fail(inst, "fmi3DoStep", message);
     }
     inst->state.values[0] = currentCommunicationPoint + communicationStepSize;
+#endif
     inst->state.outputs_valid = 0;
     if (lastSuccessfulTime) *lastSuccessfulTime = inst->state.values[0];
     return refresh_outputs(inst, "fmi3DoStep");

@@ -48,6 +48,10 @@
  * All arithmetic is plain IEEE double in the order written here (no fused multiply-add: the
  * FMU is compiled as ISO C99, which turns contraction off in gcc), so that the Python
  * reference with the same libm reproduces it to the last bit.
+ *
+ * The functions below are the model core of sam_model.h (with SAM_MODEL_CHECKS_VALUES and
+ * SAM_MODEL_OWNS_TIME): every variable and the controller's state are slots of values[],
+ * indexed by value reference (sam_controller.h). The time is start_time + samples h, values[0].
  */
 #include "sam_controller.h"
 
@@ -56,6 +60,11 @@
 #include <string.h>
 
 #define SAM_PI 3.14159265358979323846
+#define V(vr) values[SAM_VR_##vr]
+
+/* The config header's table and this file's value references must be the same. */
+typedef char sam_controller_slot_count_check
+    [SAM_MODEL_VARIABLE_COUNT == SAM_CONTROLLER_SLOT_COUNT ? 1 : -1];
 
 static double filter_coefficient(double cutoff_hz) {
     const double tau = 1.0 / (2.0 * SAM_PI * cutoff_hz);
@@ -81,121 +90,37 @@ static void saturate(double v[3], double limit) {
     }
 }
 
-void sam_controller_init(SamControllerState *s) {
-    memset(s, 0, sizeof(*s));
-    s->magic = SAM_CONTROLLER_MAGIC;
-    s->size = (uint32_t)sizeof(*s);
-    s->p.Kv = SAM_CONTROLLER_DEFAULT_KV;
-    s->p.Kw = SAM_CONTROLLER_DEFAULT_KW;
-    s->p.l1 = SAM_CONTROLLER_DEFAULT_L1;
-    s->p.l2 = SAM_CONTROLLER_DEFAULT_L2;
-    s->p.cutoff_hz = SAM_CONTROLLER_DEFAULT_CUTOFF_HZ;
-    s->p.k_yaw = SAM_CONTROLLER_DEFAULT_K_YAW;
-    s->p.d_yaw = SAM_CONTROLLER_DEFAULT_D_YAW;
-    s->p.yaw_ref = SAM_CONTROLLER_DEFAULT_YAW_REF;
-    s->p.max_force = SAM_CONTROLLER_DEFAULT_MAX_FORCE;
-    s->p.max_torque = SAM_CONTROLLER_DEFAULT_MAX_TORQUE;
-    s->p.w_lp_start[0] = SAM_CONTROLLER_DEFAULT_W_LP_START_X;
-    s->p.w_lp_start[1] = SAM_CONTROLLER_DEFAULT_W_LP_START_Y;
-    s->p.w_lp_start[2] = SAM_CONTROLLER_DEFAULT_W_LP_START_Z;
-    s->a = filter_coefficient(s->p.cutoff_hz);
-    s->q[0] = 1.0; /* identity orientation */
-    s->x[0] = s->p.w_lp_start[0];
-    s->x[1] = s->p.w_lp_start[1];
-    s->x[2] = s->p.w_lp_start[2];
-    s->start_time = 0.0;
-    s->samples = 0;
-}
-
-SamVariableKind sam_controller_kind(unsigned int vr, int fmi_version) {
-    if (vr == SAM_VR_TIME) return fmi_version >= 3 ? SAM_KIND_TIME : SAM_KIND_UNKNOWN;
-    if (vr >= SAM_VR_W_X && vr <= SAM_VR_Q_Z) return SAM_KIND_INPUT;
-    if (vr >= SAM_VR_F_X && vr <= SAM_VR_T_Z) return SAM_KIND_OUTPUT;
-    if (vr >= SAM_VR_KV && vr <= SAM_VR_MAX_TORQUE) return SAM_KIND_TUNABLE_PARAMETER;
-    if (vr >= SAM_VR_W_LP_START_X && vr <= SAM_VR_W_LP_START_Z) return SAM_KIND_FIXED_PARAMETER;
-    if (vr >= SAM_VR_W_LP_X && vr <= SAM_VR_YAW) return SAM_KIND_LOCAL;
-    if (vr == SAM_VR_SAMPLE_PERIOD) return SAM_KIND_CONSTANT;
-    return SAM_KIND_UNKNOWN;
-}
-
-void sam_controller_outputs(const SamControllerState *s, double u[6]) {
-    const SamControllerParameters *p = &s->p;
-    const double *w = s->w, *x = s->x;
+/* The wrench u = [F_x, F_y, F_z, T_x, T_y, T_z] and the yaw from the current inputs and
+ * filter state. */
+int sam_model_outputs(double values[], const char **message) {
+    const double *w = &V(W_X), *x = &V(W_LP_X), *q = &V(Q_W);
     double force[3], torque[3];
-    force[0] = p->Kv * (p->l2 * w[1] + p->l1 * x[1]);
-    force[1] = -(p->Kv * (p->l2 * w[0] + p->l1 * x[0]));
+    (void)message;
+    force[0] = V(KV) * (V(L2) * w[1] + V(L1) * x[1]);
+    force[1] = -(V(KV) * (V(L2) * w[0] + V(L1) * x[0]));
     force[2] = 0.0;
-    torque[0] = -(p->Kw * w[0]);
-    torque[1] = -(p->Kw * w[1]);
-    torque[2] = -(p->k_yaw * wrap_angle(yaw_of(s->q) - p->yaw_ref)) - p->d_yaw * w[2];
-    saturate(force, p->max_force);
-    saturate(torque, p->max_torque);
-    memcpy(u, force, sizeof(force));
-    memcpy(u + 3, torque, sizeof(torque));
+    torque[0] = -(V(KW) * w[0]);
+    torque[1] = -(V(KW) * w[1]);
+    torque[2] = -(V(K_YAW) * wrap_angle(yaw_of(q) - V(YAW_REF))) - V(D_YAW) * w[2];
+    saturate(force, V(MAX_FORCE));
+    saturate(torque, V(MAX_TORQUE));
+    memcpy(&V(F_X), force, sizeof(force));
+    memcpy(&V(T_X), torque, sizeof(torque));
+    V(YAW) = yaw_of(q);
+    return 0;
 }
 
-double sam_controller_time(const SamControllerState *s) {
-    return s->start_time + (double)s->samples * SAM_CONTROLLER_SAMPLE_PERIOD;
+/* Every value is checked when it is set (sam_model_set_value), so nothing is left to check. */
+int sam_model_check_parameters(const double values[], const char **message) {
+    (void)values;
+    (void)message;
+    return 0;
 }
 
-int sam_controller_get(const SamControllerState *s, unsigned int vr, double *value,
-                       char *message, size_t message_size) {
-    double u[6];
-    switch (vr) {
-        case SAM_VR_TIME: *value = sam_controller_time(s); return 0;
-        case SAM_VR_W_X: case SAM_VR_W_Y: case SAM_VR_W_Z:
-            *value = s->w[vr - SAM_VR_W_X]; return 0;
-        case SAM_VR_Q_W: case SAM_VR_Q_X: case SAM_VR_Q_Y: case SAM_VR_Q_Z:
-            *value = s->q[vr - SAM_VR_Q_W]; return 0;
-        case SAM_VR_F_X: case SAM_VR_F_Y: case SAM_VR_F_Z:
-        case SAM_VR_T_X: case SAM_VR_T_Y: case SAM_VR_T_Z:
-            sam_controller_outputs(s, u);
-            *value = u[vr - SAM_VR_F_X]; return 0;
-        case SAM_VR_KV: *value = s->p.Kv; return 0;
-        case SAM_VR_KW: *value = s->p.Kw; return 0;
-        case SAM_VR_L1: *value = s->p.l1; return 0;
-        case SAM_VR_L2: *value = s->p.l2; return 0;
-        case SAM_VR_CUTOFF_HZ: *value = s->p.cutoff_hz; return 0;
-        case SAM_VR_K_YAW: *value = s->p.k_yaw; return 0;
-        case SAM_VR_D_YAW: *value = s->p.d_yaw; return 0;
-        case SAM_VR_YAW_REF: *value = s->p.yaw_ref; return 0;
-        case SAM_VR_MAX_FORCE: *value = s->p.max_force; return 0;
-        case SAM_VR_MAX_TORQUE: *value = s->p.max_torque; return 0;
-        case SAM_VR_W_LP_START_X: case SAM_VR_W_LP_START_Y: case SAM_VR_W_LP_START_Z:
-            *value = s->p.w_lp_start[vr - SAM_VR_W_LP_START_X]; return 0;
-        case SAM_VR_W_LP_X: case SAM_VR_W_LP_Y: case SAM_VR_W_LP_Z:
-            *value = s->x[vr - SAM_VR_W_LP_X]; return 0;
-        case SAM_VR_YAW: *value = yaw_of(s->q); return 0;
-        case SAM_VR_SAMPLE_PERIOD: *value = SAM_CONTROLLER_SAMPLE_PERIOD; return 0;
-        default:
-            snprintf(message, message_size, "unknown value reference %u", vr);
-            return 1;
-    }
-}
-
-int sam_controller_get_values(const SamControllerState *s, const unsigned int vr[], size_t n,
-                              double values[], int fmi_version, unsigned int *bad_vr) {
-    double u[6];
-    int have_outputs = 0;
-    char unused[8];
-    size_t i;
-    for (i = 0; i < n; i++) {
-        const SamVariableKind kind = sam_controller_kind(vr[i], fmi_version);
-        if (kind == SAM_KIND_UNKNOWN) {
-            *bad_vr = vr[i];
-            return 1;
-        }
-        if (kind == SAM_KIND_OUTPUT) {
-            if (!have_outputs) {
-                sam_controller_outputs(s, u);
-                have_outputs = 1;
-            }
-            values[i] = u[vr[i] - SAM_VR_F_X];
-        } else if (sam_controller_get(s, vr[i], &values[i], unused, sizeof(unused))) {
-            *bad_vr = vr[i];
-            return 1;
-        }
-    }
+/* Not called: the controller owns its time (sam_model_advance). */
+int sam_model_step(double values[], double current_time, double step_size,
+                   const char **message) {
+    (void)values; (void)current_time; (void)step_size; (void)message;
     return 0;
 }
 
@@ -223,8 +148,7 @@ static int check_finite(const char *name, double value, char *message, size_t si
     return 0;
 }
 
-int sam_controller_set(SamControllerState *s, unsigned int vr, double value, int initializing,
-                       char *message, size_t message_size) {
+static int check_value(unsigned int vr, double value, char *message, size_t message_size) {
     static const char *input_names[] = {"w_WB_B_x", "w_WB_B_y", "w_WB_B_z", "q_WB_w",
                                          "q_WB_x", "q_WB_y", "q_WB_z"};
     static const char *start_names[] = {"w_lp_start_x", "w_lp_start_y", "w_lp_start_z"};
@@ -232,27 +156,12 @@ int sam_controller_set(SamControllerState *s, unsigned int vr, double value, int
     char rule[160];
     switch (vr) {
         case SAM_VR_W_X: case SAM_VR_W_Y: case SAM_VR_W_Z:
-            if (check_finite(input_names[vr - SAM_VR_W_X], value, message, message_size))
-                return 1;
-            s->w[vr - SAM_VR_W_X] = value;
-            return 0;
         case SAM_VR_Q_W: case SAM_VR_Q_X: case SAM_VR_Q_Y: case SAM_VR_Q_Z:
-            if (check_finite(input_names[vr - SAM_VR_W_X], value, message, message_size))
-                return 1;
-            s->q[vr - SAM_VR_Q_W] = value;
-            return 0;
-        case SAM_VR_KV:
-            if (check_nonnegative("Kv", value, message, message_size)) return 1;
-            s->p.Kv = value; return 0;
-        case SAM_VR_KW:
-            if (check_nonnegative("Kw", value, message, message_size)) return 1;
-            s->p.Kw = value; return 0;
-        case SAM_VR_L1:
-            if (check_nonnegative("l1", value, message, message_size)) return 1;
-            s->p.l1 = value; return 0;
-        case SAM_VR_L2:
-            if (check_nonnegative("l2", value, message, message_size)) return 1;
-            s->p.l2 = value; return 0;
+            return check_finite(input_names[vr - SAM_VR_W_X], value, message, message_size);
+        case SAM_VR_KV: return check_nonnegative("Kv", value, message, message_size);
+        case SAM_VR_KW: return check_nonnegative("Kw", value, message, message_size);
+        case SAM_VR_L1: return check_nonnegative("l1", value, message, message_size);
+        case SAM_VR_L2: return check_nonnegative("l2", value, message, message_size);
         case SAM_VR_CUTOFF_HZ:
             if (!isfinite(value) || !(value > 0.0) || value > nyquist_hz) {
                 snprintf(rule, sizeof(rule),
@@ -261,31 +170,15 @@ int sam_controller_set(SamControllerState *s, unsigned int vr, double value, int
                          SAM_CONTROLLER_SAMPLE_PERIOD);
                 return reject(message, message_size, "cutoff_hz", value, rule);
             }
-            s->p.cutoff_hz = value;
-            s->a = filter_coefficient(value);
             return 0;
-        case SAM_VR_K_YAW:
-            if (check_nonnegative("k_yaw", value, message, message_size)) return 1;
-            s->p.k_yaw = value; return 0;
-        case SAM_VR_D_YAW:
-            if (check_nonnegative("d_yaw", value, message, message_size)) return 1;
-            s->p.d_yaw = value; return 0;
-        case SAM_VR_YAW_REF:
-            if (check_finite("yaw_ref", value, message, message_size)) return 1;
-            s->p.yaw_ref = value; return 0;
-        case SAM_VR_MAX_FORCE:
-            if (check_limit("max_force", value, message, message_size)) return 1;
-            s->p.max_force = value; return 0;
-        case SAM_VR_MAX_TORQUE:
-            if (check_limit("max_torque", value, message, message_size)) return 1;
-            s->p.max_torque = value; return 0;
+        case SAM_VR_K_YAW: return check_nonnegative("k_yaw", value, message, message_size);
+        case SAM_VR_D_YAW: return check_nonnegative("d_yaw", value, message, message_size);
+        case SAM_VR_YAW_REF: return check_finite("yaw_ref", value, message, message_size);
+        case SAM_VR_MAX_FORCE: return check_limit("max_force", value, message, message_size);
+        case SAM_VR_MAX_TORQUE: return check_limit("max_torque", value, message, message_size);
         case SAM_VR_W_LP_START_X: case SAM_VR_W_LP_START_Y: case SAM_VR_W_LP_START_Z:
-            if (check_finite(start_names[vr - SAM_VR_W_LP_START_X], value, message,
-                             message_size))
-                return 1;
-            s->p.w_lp_start[vr - SAM_VR_W_LP_START_X] = value;
-            if (initializing) s->x[vr - SAM_VR_W_LP_START_X] = value;
-            return 0;
+            return check_finite(start_names[vr - SAM_VR_W_LP_START_X], value, message,
+                                message_size);
         default:
             snprintf(message, message_size,
                      "value reference %u is not an input or a parameter: it cannot be set", vr);
@@ -293,12 +186,34 @@ int sam_controller_set(SamControllerState *s, unsigned int vr, double value, int
     }
 }
 
-int sam_controller_do_step(SamControllerState *s, double current_time, double step_size,
-                           char *message, size_t message_size) {
+int sam_model_set_value(double values[], unsigned int vr, double value, int initializing,
+                        char *message, size_t message_size) {
+    if (check_value(vr, value, message, message_size)) return 1;
+    values[vr] = value;
+    /* before the first step, the start of the filter state is the filter state */
+    if (initializing && vr >= SAM_VR_W_LP_START_X && vr <= SAM_VR_W_LP_START_Z)
+        values[SAM_VR_W_LP_X + (vr - SAM_VR_W_LP_START_X)] = value;
+    return 0;
+}
+
+static double current_time_of(const double values[]) {
+    return V(START_TIME) + V(SAMPLES) * SAM_CONTROLLER_SAMPLE_PERIOD;
+}
+
+void sam_model_start(double values[], double start_time) {
+    V(START_TIME) = start_time;
+    V(SAMPLES) = 0.0;
+    V(TIME) = current_time_of(values);
+}
+
+int sam_model_advance(double values[], double current_time, double step_size, char *message,
+                      size_t message_size) {
     const double h = SAM_CONTROLLER_SAMPLE_PERIOD;
-    const double now = sam_controller_time(s);
-    double ratio, samples;
-    int64_t n, i;
+    const double now = current_time_of(values);
+    double ratio, samples, a;
+    double *x = &V(W_LP_X);
+    const double *w = &V(W_X);
+    long long n, i;
     int j;
     if (!isfinite(step_size) || !(step_size > 0.0)) {
         snprintf(message, message_size, "communicationStepSize = %.17g must be > 0", step_size);
@@ -318,27 +233,13 @@ int sam_controller_do_step(SamControllerState *s, double current_time, double st
                  current_time, now);
         return 1;
     }
-    n = (int64_t)samples;
+    /* n samples with the inputs held */
+    a = filter_coefficient(V(CUTOFF_HZ));
+    n = (long long)samples;
     for (i = 0; i < n; i++) {
-        for (j = 0; j < 3; j++) s->x[j] = s->a * s->x[j] + (1.0 - s->a) * s->w[j];
+        for (j = 0; j < 3; j++) x[j] = a * x[j] + (1.0 - a) * w[j];
     }
-    s->samples += n;
-    return 0;
-}
-
-int sam_controller_check_serialized(const void *bytes, size_t size, char *message,
-                                    size_t message_size) {
-    SamControllerState header;
-    if (bytes == NULL || size != sizeof(SamControllerState)) {
-        snprintf(message, message_size,
-                 "serialized state has %lu bytes, expected %lu", (unsigned long)size,
-                 (unsigned long)sizeof(SamControllerState));
-        return 1;
-    }
-    memcpy(&header, bytes, sizeof(header));
-    if (header.magic != SAM_CONTROLLER_MAGIC || header.size != sizeof(SamControllerState)) {
-        snprintf(message, message_size, "serialized state is not a state of this FMU");
-        return 1;
-    }
+    V(SAMPLES) += (double)n;
+    V(TIME) = current_time_of(values);
     return 0;
 }

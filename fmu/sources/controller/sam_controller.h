@@ -1,18 +1,19 @@
 /*
  * SAM oscillation-damping controller: the discrete IMU-only damping law with its low-pass
- * filter and the yaw hold, independent of any FMI version (sam_controller_fmi2.c and
- * sam_controller_fmi3.c wrap it). The equations are in sam_controller.c.
+ * filter and the yaw hold, a model core (sam_model.h) under the project's common FMI 2.0 and
+ * FMI 3.0 wrappers (fmu/sources/common). The equations are in sam_controller.c.
  *
  * Value references are fixed here; they are the same in the FMI 2.0 and FMI 3.0 FMUs
- * (FMI 3.0 adds the independent variable `time` with value reference 0).
+ * (FMI 3.0 adds the independent variable `time` with value reference 0). Every variable and
+ * the controller's own state (filter state, start time, sample count) live in the
+ * instance's values[] (the slots after the last variable are no variables), so an FMU state,
+ * a copy of the values, holds everything that determines the controller's future.
  */
 #ifndef SAM_CONTROLLER_H
 #define SAM_CONTROLLER_H
 
-#include <stddef.h>
-#include <stdint.h>
-
 #include "sam_controller_config.h"
+#include "sam_model.h"
 
 enum SamControllerValueReference {
     SAM_VR_TIME = 0,          /* FMI 3 independent variable [s] */
@@ -52,84 +53,11 @@ enum SamControllerValueReference {
     SAM_VR_W_LP_Z = 43,
     SAM_VR_YAW = 44,
     /* constant: the sample period h [s] */
-    SAM_VR_SAMPLE_PERIOD = 50
+    SAM_VR_SAMPLE_PERIOD = 50,
+    /* slots of the controller's state that are no variables */
+    SAM_VR_START_TIME = 51,   /* the experiment's start time [s] */
+    SAM_VR_SAMPLES = 52,      /* samples executed since the start time (an integer) */
+    SAM_CONTROLLER_SLOT_COUNT = 53
 };
-
-/* What a value reference is, for the FMI wrappers' checks of when it may be set. */
-typedef enum {
-    SAM_KIND_UNKNOWN = 0,
-    SAM_KIND_TIME,
-    SAM_KIND_INPUT,
-    SAM_KIND_OUTPUT,
-    SAM_KIND_TUNABLE_PARAMETER,
-    SAM_KIND_FIXED_PARAMETER,
-    SAM_KIND_LOCAL,
-    SAM_KIND_CONSTANT
-} SamVariableKind;
-
-typedef struct {
-    double Kv, Kw, l1, l2, cutoff_hz, k_yaw, d_yaw, yaw_ref, max_force, max_torque;
-    double w_lp_start[3];
-} SamControllerParameters;
-
-/*
- * Everything that determines the controller's future: a plain struct with no pointers, so
- * that an FMU state is a copy of it and its serialisation is its bytes.
- */
-typedef struct {
-    uint32_t magic;             /* SAM_CONTROLLER_MAGIC, checked when deserialising */
-    uint32_t size;              /* sizeof(SamControllerState), checked when deserialising */
-    SamControllerParameters p;
-    double a;                   /* filter coefficient exp(-h / tau), from p.cutoff_hz */
-    double w[3];                /* input w_WB_B [rad/s] */
-    double q[4];                /* input q_WB = (w, x, y, z) */
-    double x[3];                /* filter state w_lp [rad/s] */
-    double start_time;          /* [s] */
-    int64_t samples;            /* samples executed since start_time */
-} SamControllerState;
-
-#define SAM_CONTROLLER_MAGIC 0x53414d43u /* "SAMC" */
-
-/* State after instantiation: start values of every variable, filter state w_lp_start. */
-void sam_controller_init(SamControllerState *s);
-
-/* Kind of a value reference (SAM_KIND_UNKNOWN if it is none of this FMU's). */
-SamVariableKind sam_controller_kind(unsigned int vr, int fmi_version);
-
-/* Value of any variable. Returns 0, or 1 (message written) for an unknown reference. */
-int sam_controller_get(const SamControllerState *s, unsigned int vr, double *value,
-                       char *message, size_t message_size);
-
-/*
- * Values of n variables, the outputs evaluated at most once. Returns 0, or 1 with the first
- * value reference that is not a variable of this FMU (for `fmi_version`) in *bad_vr.
- */
-int sam_controller_get_values(const SamControllerState *s, const unsigned int vr[], size_t n,
-                              double values[], int fmi_version, unsigned int *bad_vr);
-
-/*
- * Set an input or a parameter after checking its value. Returns 0, or 1 with the reason in
- * `message`; then nothing changed. `initializing` != 0 lets w_lp_start_* also set the filter
- * state (before the first step); the wrapper decides which kinds may be set when.
- */
-int sam_controller_set(SamControllerState *s, unsigned int vr, double value, int initializing,
-                       char *message, size_t message_size);
-
-/* The wrench u = [F_x, F_y, F_z, T_x, T_y, T_z] from the current inputs and filter state. */
-void sam_controller_outputs(const SamControllerState *s, double u[6]);
-
-/* Current time start_time + samples * h [s]. */
-double sam_controller_time(const SamControllerState *s);
-
-/*
- * Communication step from `current_time` over `step_size` = n h: n filter updates with the
- * inputs held. Returns 0, or 1 with the reason in `message` (then nothing changed).
- */
-int sam_controller_do_step(SamControllerState *s, double current_time, double step_size,
-                           char *message, size_t message_size);
-
-/* Check a serialised state (size, magic). Returns 0, or 1 with the reason in `message`. */
-int sam_controller_check_serialized(const void *bytes, size_t size, char *message,
-                                    size_t message_size);
 
 #endif /* SAM_CONTROLLER_H */
