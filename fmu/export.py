@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import shutil
 import tempfile
 import uuid
 import xml.etree.ElementTree as ET
@@ -49,9 +48,8 @@ MODEL_IDENTIFIER = "sam_damping_controller"
 SOURCE_DIR = Path(__file__).resolve().parent / "sources" / "controller"
 COMMON_DIR = SOURCE_DIR.parent / "common"
 CORE_SOURCES = ("sam_controller.h", "sam_controller.c")
-# The common wrappers, and the names they have in the archive's sources/ (the FMU's layout).
+# The common FMI wrappers (fmu/sources/common), shipped under their own names.
 WRAPPER_SOURCE = {2: "sam_fmi2.c", 3: "sam_fmi3.c"}
-ARCHIVE_WRAPPER_NAME = {2: "sam_controller_fmi2.c", 3: "sam_controller_fmi3.c"}
 # Value references 51 and 52 are slots of the controller's state, no variables (start time,
 # sample count; see sam_controller.h), so the C table has 53 entries.
 _SLOT_COUNT = 53
@@ -404,11 +402,9 @@ def export_controller_fmu(
         config.write_text(controller_config_header(parameters, rate_hz, fmi_version))
         model_config = folder / "sam_model_config.h"
         model_config.write_text(controller_model_config_header(parameters, rate_hz, fmi_version))
-        wrapper = folder / ARCHIVE_WRAPPER_NAME[fmi_version]
-        shutil.copyfile(COMMON_DIR / WRAPPER_SOURCE[fmi_version], wrapper)
         sources = [SOURCE_DIR / name for name in CORE_SOURCES]
-        sources += [COMMON_DIR / "sam_model.h", COMMON_DIR / "sam_wrapper.h", wrapper, config,
-                    model_config]
+        sources += [COMMON_DIR / "sam_model.h", COMMON_DIR / "sam_wrapper.h",
+                    COMMON_DIR / WRAPPER_SOURCE[fmi_version], config, model_config]
         return build_fmu(MODEL_IDENTIFIER, sources, model_description, fmi_version, Path(out),
                          windows=windows)
 

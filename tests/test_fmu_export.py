@@ -260,14 +260,14 @@ def test_archive_holds_sources_build_description_and_binaries(fmus, fmi_version)
     platform = "linux64" if fmi_version == 2 else "x86_64-linux"
     assert f"binaries/{platform}/{MODEL_IDENTIFIER}.so" in names
     assert {"sources/sam_controller.c", "sources/sam_controller.h",
-            "sources/sam_controller_config.h",
-            f"sources/sam_controller_fmi{fmi_version}.c"} <= names
+            "sources/sam_controller_config.h", "sources/sam_model.h", "sources/sam_wrapper.h",
+            "sources/sam_model_config.h", f"sources/sam_fmi{fmi_version}.c"} <= names
     if fmi_version == 3:
         assert "sources/buildDescription.xml" in names
     # FMI 2: <SourceFiles> of the model description; FMI 3: the build description
     md = read_model_description(str(fmus[fmi_version]))
     sources = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
-    assert sorted(sources) == ["sam_controller.c", f"sam_controller_fmi{fmi_version}.c"]
+    assert sorted(sources) == ["sam_controller.c", f"sam_fmi{fmi_version}.c"]
 
 
 @pytest.mark.parametrize("fmi_version", [2, 3])
