@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.analysis import Simulator  # noqa: F401  (keeps pydrake.systems loaded)
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Linearize, MatrixGain, Multiplexer
 
