@@ -19,18 +19,20 @@ from scenarios.common import (
 )
 
 CONTROLLERS = ("off", "proposed", "ideal")
+DEFAULT_IMPULSE = 30.0  # [N s]
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sam-damping simulate push", description=__doc__)
     push = p.add_argument_group("push")
-    push.add_argument("--impulse", type=float, default=30.0, help="impulse [N s] (default 30)")
-    push.add_argument("--direction-deg", type=float, default=0.0,
+    push.add_argument("--impulse", type=float,
+                      help=f"impulse [N s] (default {DEFAULT_IMPULSE:g}, or the config's)")
+    push.add_argument("--direction-deg", type=float,
                       help="direction in the platform's x-y plane from x towards y [deg] "
-                           "(default 0)")
-    push.add_argument("--start", type=float, default=1.0, help="push start [s] (default 1)")
-    push.add_argument("--push-duration", type=float, default=0.2,
-                      help="push duration [s] (default 0.2)")
+                           "(default 0, or the config's)")
+    push.add_argument("--start", type=float, help="push start [s] (default 1, or the config's)")
+    push.add_argument("--push-duration", type=float,
+                      help="push duration [s] (default 0.2, or the config's)")
     p.add_argument("--controllers", default=",".join(CONTROLLERS),
                    help="comma-separated subset of off,proposed,ideal (default all three)")
     add_common_arguments(p, duration=60.0)
@@ -41,10 +43,12 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     config = config_from_args(args, duration=60.0)
-    config.push.impulse = args.impulse
-    config.push.direction_deg = args.direction_deg
-    config.push.start = args.start
-    config.push.duration = args.push_duration
+    if config.push.impulse == 0.0 and args.impulse is None:
+        config.push.impulse = DEFAULT_IMPULSE  # a push scenario pushes
+    for name, value in (("impulse", args.impulse), ("direction_deg", args.direction_deg),
+                        ("start", args.start), ("duration", args.push_duration)):
+        if value is not None:
+            setattr(config.push, name, value)
     config.validate()
     kinds = [k.strip() for k in args.controllers.split(",") if k.strip()]
     for kind in kinds:

@@ -27,10 +27,12 @@ from scenarios.common import (
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sam-damping simulate release", description=__doc__)
     lift = p.add_argument_group("release")
-    lift.add_argument("--joint1-deg", type=float, default=8.0,
-                      help="initial chain angle about the world y axis [deg] (default 8)")
-    lift.add_argument("--joint2-deg", type=float, default=12.0,
-                      help="initial link-2 angle relative to the chain, about y [deg] (default 12)")
+    lift.add_argument("--joint1-deg", type=float,
+                      help="initial chain angle about the world y axis [deg] (default 8; a "
+                           "--config file's [initial] is used when this is not given)")
+    lift.add_argument("--joint2-deg", type=float,
+                      help="initial link-2 angle relative to the chain, about y [deg] "
+                           "(default 12, or the config's)")
     add_common_arguments(p, duration=180.0)
     return p
 
@@ -63,8 +65,11 @@ def spectrum_peaks(time: np.ndarray, w: np.ndarray, *, count: int = 2, low_hz: f
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     config = config_from_args(args, duration=180.0)
-    config.initial.joint1_deg = [0.0, args.joint1_deg]
-    config.initial.joint2_deg = [0.0, args.joint2_deg, 0.0]
+    lifted = any(config.initial.joint1_deg) or any(config.initial.joint2_deg)
+    if args.joint1_deg is not None or args.joint2_deg is not None or not lifted:
+        config.initial.joint1_deg = [0.0, 8.0 if args.joint1_deg is None else args.joint1_deg]
+        config.initial.joint2_deg = [0.0, 12.0 if args.joint2_deg is None else args.joint2_deg,
+                                     0.0]
     config = with_controller(config, "off")
     out = results.output_dir("release", args.out)
     trajectories, seconds = run(config, out, "release", csv_every=args.csv_every)
@@ -107,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
         "config": results.config_dict(config),
     }
     results.write_json(out / "summary.json", summary)
-    print(f"release: chain {args.joint1_deg:g} deg, link 2 {args.joint2_deg:g} deg, "
+    print(f"release: chain {config.initial.joint1_deg} deg, link 2 "
+          f"{config.initial.joint2_deg} deg, "
           f"l1 = {p.l1:g} m, {config.simulation.duration:g} s of free swing")
     print(f"{'mode':<6}{'spectrum [Hz]':>15}{'formula [Hz]':>15}{'3-D model [Hz]':>17}")
     for name, i in (("slow", 0), ("fast", 1)):

@@ -96,3 +96,16 @@ def test_crane_scenario_html_replays_the_crane_plant(tmp_path):
     assert crane_travel.main(["--duration", "2", "--start", "0.5", "--distance", "1.0",
                               "--html", "--out", str(tmp_path)]) == 0
     assert "animation" in (tmp_path / "crane_travel.html").read_text()
+
+
+def test_a_config_files_push_is_kept_unless_an_option_overrides_it(tmp_path):
+    config = tmp_path / "push.toml"
+    config.write_text("[push]\nimpulse = 12.0\ndirection_deg = 90.0\n")
+    assert push.main(["--config", str(config), "--duration", "1", "--controllers", "off",
+                      "--out", str(tmp_path / "a")]) == 0
+    kept = json.loads((tmp_path / "a" / "summary.json").read_text())["config"]["push"]
+    assert (kept["impulse"], kept["direction_deg"]) == (12.0, 90.0)
+    assert push.main(["--config", str(config), "--impulse", "5", "--duration", "1",
+                      "--controllers", "off", "--out", str(tmp_path / "b")]) == 0
+    changed = json.loads((tmp_path / "b" / "summary.json").read_text())["config"]["push"]
+    assert (changed["impulse"], changed["direction_deg"]) == (5.0, 90.0)
