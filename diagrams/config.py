@@ -283,18 +283,24 @@ def config_from_dict(cls, data: dict, prefix: str = ""):
     return cls(**kwargs)
 
 
-def load_config(path: str | Path) -> ClosedLoopConfig:
-    """Read a ClosedLoopConfig from a .toml, .yaml or .yml file and validate it."""
-    path = Path(path)
-    text = path.read_text()
+def read_table_file(path: Path, what: str) -> dict:
+    """The top-level table of a .toml, .yaml or .yml file (`what` names the files in errors)."""
+    text = Path(path).read_text()
     if path.suffix == ".toml":
         data = tomllib.loads(text)
     elif path.suffix in (".yaml", ".yml"):
         data = yaml.safe_load(text) or {}
     else:
-        raise ConfigError(f"{path}: configuration files must end in .toml, .yaml or .yml")
+        raise ConfigError(f"{path}: {what} must end in .toml, .yaml or .yml")
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: the top level must be a table of sections")
+        raise ConfigError(f"{path}: the top level must be a table")
+    return data
+
+
+def load_config(path: str | Path) -> ClosedLoopConfig:
+    """Read a ClosedLoopConfig from a .toml, .yaml or .yml file and validate it."""
+    path = Path(path)
+    data = read_table_file(path, "configuration files")
     try:
         config = config_from_dict(ClosedLoopConfig, data)
         apply_gains_file(config)

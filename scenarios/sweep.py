@@ -54,15 +54,18 @@ import math
 import os
 import sys
 import time
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 from scipy.special import ndtri
 
-from diagrams.config import ClosedLoopConfig, apply_gains_file, config_from_dict
+from diagrams.config import (
+    ClosedLoopConfig,
+    apply_gains_file,
+    config_from_dict,
+    read_table_file,
+)
 from drake_systems.validation import ConfigError
 
 # Sweepable parameters: name -> (where it goes, must be > 0, unit).
@@ -286,13 +289,7 @@ def _check_extremes(d: SweepDescription, base: ClosedLoopConfig) -> None:
 
 def load_description(path: str | Path) -> SweepDescription:
     path = Path(path)
-    text = path.read_text()
-    if path.suffix == ".toml":
-        data = tomllib.loads(text)
-    elif path.suffix in (".yaml", ".yml"):
-        data = yaml.safe_load(text) or {}
-    else:
-        raise ConfigError(f"{path}: sweep descriptions must end in .toml, .yaml or .yml")
+    data = read_table_file(path, "sweep descriptions")
     try:
         return parse_description(data)
     except ConfigError as error:
