@@ -34,7 +34,6 @@ import math
 
 import numpy as np
 from pydrake.common.value import Value
-from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import (
     ExternallyAppliedSpatialForce,
@@ -42,18 +41,21 @@ from pydrake.multibody.plant import (
     MultibodyPlant,
 )
 from pydrake.multibody.tree import (
-    BallRpyJoint,
-    FixedOffsetFrame,
     PrismaticJoint,
     PrismaticSpring,
-    RevoluteJoint,
     SpatialInertia,
-    UnitInertia,
     UniversalJoint,
 )
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 
 from drake_systems.parameters import SamParameters
+from drake_systems.sam_plant import (
+    SamPlant,
+    add_platform_wrench_inputs,
+    export_platform_outputs,
+    finish_sam_multibody_plant,
+    hook_and_platform_inertias,
+)
 from drake_systems.validation import check_positive, check_range
 
 CHAIN_AXIAL_FREQUENCY_HZ = 20.0  # [Hz] axial mode of the chain with the hook and platform
@@ -73,14 +75,9 @@ def add_crane_multibody_plant(params: SamParameters, stiffness: float = 0.0,
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.g])
     chain = plant.AddRigidBody("chain", SpatialInertia.Zero())
     chain_end = plant.AddRigidBody("chain_end", SpatialInertia.Zero())
-    axial = params.hook_axial_inertia / params.m1
-    hook = plant.AddRigidBody(
-        "hook", SpatialInertia(params.m1, np.zeros(3),
-                               UnitInertia(0.5 * axial, 0.5 * axial, axial)))
-    size = params.platform
-    platform = plant.AddRigidBody(
-        "platform", SpatialInertia.SolidBoxWithMass(params.m2, size.size_x, size.size_y,
-                                                     size.size_z))
+    hook_inertia, platform_inertia = hook_and_platform_inertias(params)
+    hook = plant.AddRigidBody("hook", hook_inertia)
+    platform = plant.AddRigidBody("platform", platform_inertia)
     plant.AddJoint(UniversalJoint("joint1", plant.world_frame(), chain.body_frame(),
                                   params.joint1_damping))
     length = plant.AddJoint(PrismaticJoint("chain_length", chain.body_frame(),
@@ -89,18 +86,8 @@ def add_crane_multibody_plant(params: SamParameters, stiffness: float = 0.0,
     length.set_default_translation(params.l1)
     if stiffness > 0.0:
         plant.AddForceElement(PrismaticSpring(length, 0.0, stiffness))
-    plant.AddJoint(RevoluteJoint("hook_spin", chain_end.body_frame(), hook.body_frame(),
-                                 [0.0, 0.0, 1.0], params.hook_spin_damping))
-    platform_top = plant.AddFrame(
-        FixedOffsetFrame("platform_top", platform.body_frame(), RigidTransform([0, 0, params.l2])))
-    plant.AddJoint(BallRpyJoint("joint2", hook.body_frame(), platform_top,
-                                params.joint2_damping))
-    if plant.geometry_source_is_registered():
-        from drake_systems.sam_plant import _add_visual_geometry
-
-        _add_visual_geometry(plant, params, chain, hook, platform)
-    plant.Finalize()
-    return plant
+    return finish_sam_multibody_plant(plant, params, chain, chain_end.body_frame(), hook,
+                                      platform)
 
 
 def crane_state_names(plant: MultibodyPlant) -> tuple[str, ...]:
@@ -242,11 +229,6 @@ def make_crane_sam_plant(params: SamParameters,
     Output ports: those of the default plant, with the longer state (crane_state_names)
     and positions relative to S; and ``f_S_W`` the chain's force on the crane tip [N] (3).
     """
-    from drake_systems.sam_plant import (
-        SamPlant,
-        add_platform_wrench_inputs,
-        export_platform_outputs,
-    )
 
     params = params.validate()
     builder = DiagramBuilder()

@@ -77,19 +77,31 @@ def add_sam_multibody_plant(params: SamParameters,
     plant = MultibodyPlant(0.0) if plant is None else plant
     plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, -params.g])
     chain = plant.AddRigidBody("chain", SpatialInertia.Zero())
-    axial = params.hook_axial_inertia / params.m1
-    hook = plant.AddRigidBody(
-        "hook", SpatialInertia(params.m1, np.zeros(3),
-                               UnitInertia(0.5 * axial, 0.5 * axial, axial)))
-    size = params.platform
-    platform = plant.AddRigidBody(
-        "platform", SpatialInertia.SolidBoxWithMass(params.m2, size.size_x, size.size_y,
-                                                     size.size_z))
-    world = plant.world_frame()
-    plant.AddJoint(UniversalJoint("joint1", world, chain.body_frame(), params.joint1_damping))
+    hook_inertia, platform_inertia = hook_and_platform_inertias(params)
+    hook = plant.AddRigidBody("hook", hook_inertia)
+    platform = plant.AddRigidBody("platform", platform_inertia)
+    plant.AddJoint(UniversalJoint("joint1", plant.world_frame(), chain.body_frame(),
+                                  params.joint1_damping))
     chain_end = plant.AddFrame(
         FixedOffsetFrame("chain_end", chain.body_frame(), RigidTransform([0, 0, -params.l1])))
-    plant.AddJoint(RevoluteJoint("hook_spin", chain_end, hook.body_frame(), [0.0, 0.0, 1.0],
+    return finish_sam_multibody_plant(plant, params, chain, chain_end, hook, platform)
+
+
+def hook_and_platform_inertias(params: SamParameters) -> tuple[SpatialInertia, SpatialInertia]:
+    """The hook (mass m1 at its origin, a thin disc of axial inertia hook_axial_inertia) and
+    the platform (mass m2, a solid box about its centre of mass)."""
+    axial = params.hook_axial_inertia / params.m1
+    size = params.platform
+    return (SpatialInertia(params.m1, np.zeros(3), UnitInertia(0.5 * axial, 0.5 * axial, axial)),
+            SpatialInertia.SolidBoxWithMass(params.m2, size.size_x, size.size_y, size.size_z))
+
+
+def finish_sam_multibody_plant(plant: MultibodyPlant, params: SamParameters, chain, hook_frame,
+                               hook, platform) -> MultibodyPlant:
+    """What every SAM plant has below the chain: the hook spin about the chain axis at
+    `hook_frame`, joint 2 to the platform's top (l2 above its centre of mass), visual geometry
+    when a SceneGraph is registered; then Finalize."""
+    plant.AddJoint(RevoluteJoint("hook_spin", hook_frame, hook.body_frame(), [0.0, 0.0, 1.0],
                                  params.hook_spin_damping))
     platform_top = plant.AddFrame(
         FixedOffsetFrame("platform_top", platform.body_frame(), RigidTransform([0, 0, params.l2])))
