@@ -44,6 +44,7 @@ define them all, returning fmi3Error for what the FMU does not support;
 from __future__ import annotations
 
 import ctypes
+import math
 import os
 import re
 import shutil
@@ -55,6 +56,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 __all__ = [
+    "add_real_variable",
+    "real_literal",
     "FmuBuildError",
     "binary_platform",
     "build_description_xml",
@@ -311,6 +314,25 @@ def build_fmu(
         out.parent.mkdir(parents=True, exist_ok=True)
         _zip_folder(staging, out)
     return out
+
+
+def real_literal(value: float) -> str:
+    """Shortest decimal that reads back as the same double (valid in XML and in C)."""
+    if not math.isfinite(value):
+        raise ValueError(f"start value {value!r} is not finite")
+    return repr(float(value))
+
+
+def add_real_variable(model_variables: ET.Element, attributes: Mapping[str, str],
+                      type_attributes: Mapping[str, str], fmi_version: int) -> ET.Element:
+    """One real variable in a modelDescription's ModelVariables: FMI 2's ScalarVariable with a
+    Real child, or FMI 3's Float64 element with the type attributes on it."""
+    _check_version(fmi_version)
+    if fmi_version == 2:
+        scalar = ET.SubElement(model_variables, "ScalarVariable", dict(attributes))
+        ET.SubElement(scalar, "Real", dict(type_attributes))
+        return scalar
+    return ET.SubElement(model_variables, "Float64", {**attributes, **type_attributes})
 
 
 def _check_version(fmi_version: int) -> None:
