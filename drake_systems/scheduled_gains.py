@@ -65,7 +65,8 @@ class ScheduledGains(LeafSystem):
         super().__init__()
         self._table = check_schedule_table(table)
         self.l1_input = self.DeclareVectorInputPort("l1", 1)
-        self.gains_output = self.DeclareVectorOutputPort("gains", 3, self._calc_gains)
+        self.gains_output = self.DeclareVectorOutputPort(
+            "gains", 3, self._calc_gains, prerequisites_of_calc={self.all_input_ports_ticket()})
 
     def _calc_gains(self, context, output):
         output.SetFromVector(gains_at(self._table, self.l1_input.Eval(context)[0]))
@@ -86,8 +87,11 @@ class ScheduledImuDampingController(LeafSystem):
         self.w_lp_input = self.DeclareVectorInputPort("w_lp_B", 3)
         self.q_input = self.DeclareVectorInputPort("q_WB", 4)
         self.l1_input = self.DeclareVectorInputPort("l1", 1)
+        # Inputs only (not time): with sampled inputs the wrench is computed once per sample,
+        # not at every derivative evaluation.
         self.wrench_output = self.DeclareVectorOutputPort(
-            "propeller_wrench_B", 6, self._calc_wrench)
+            "propeller_wrench_B", 6, self._calc_wrench,
+            prerequisites_of_calc={self.all_input_ports_ticket()})
 
     def gains_vector(self, l1: float) -> np.ndarray:
         """DampingGains.vector() with the scheduled Kv, Kw and the current l1."""
