@@ -250,10 +250,10 @@ class DiscreteImuDampingController(LeafSystem):
             p = p.copy()
             p[2] = self.l1_input.Eval(context)[0]
             if self._schedule is not None:
-                table = self._schedule
-                p[0] = np.interp(p[2], table["l1"], table["Kv"])
-                p[1] = np.interp(p[2], table["l1"], table["Kw"])
-                tau = 1.0 / (2.0 * math.pi * np.interp(p[2], table["l1"], table["cutoff_hz"]))
+                from drake_systems.scheduled_gains import gains_at
+
+                p[0], p[1], cutoff_hz = gains_at(self._schedule, p[2])
+                tau = 1.0 / (2.0 * math.pi * cutoff_hz)
         a = math.exp(-self.period / tau)
         w = self.w_input.Eval(context)
         qw, qx, qy, qz = self.q_input.Eval(context)

@@ -24,6 +24,7 @@ import numpy as np
 import scipy.linalg
 
 from drake_systems.parameters import SamParameters
+from drake_systems.scheduled_gains import check_schedule_table, gains_at
 from drake_systems.validation import ConfigError, check_positive
 from synthesis.lyapunov import lyapunov_cost
 from synthesis.planar import PlanarDesign, design_planar, planar_model, planar_weights
@@ -58,10 +59,7 @@ def interpolate_gains(table: dict, l1: float) -> tuple[float, float, float]:
     Outside the table's l1 range the end values are held (a winch reading slightly out of
     range must not extrapolate the gains).
     """
-    check_positive("l1", l1)
-    grid = np.asarray(table["l1"], dtype=float)
-    return tuple(float(np.interp(l1, grid, np.asarray(table[key], dtype=float)))
-                 for key in ("Kv", "Kw", "cutoff_hz"))
+    return gains_at(check_schedule_table(table), l1)
 
 
 def l1_grid(low: float = L1_RANGE[0], high: float = L1_RANGE[1], step: float = 0.5) -> np.ndarray:
