@@ -153,8 +153,7 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
         if c.scheduled or c.l1_from_winch:
             from drake_systems.scheduled_gains import ScheduledImuDampingController
 
-            table = c.schedule if c.scheduled else _constant_schedule(gains)
-            law = ScheduledImuDampingController(table, gains)
+            law = ScheduledImuDampingController(c.schedule if c.scheduled else None, gains)
         else:
             law = ImuDampingController(gains)
         controller = builder.AddNamedSystem("controller", law)
@@ -223,12 +222,6 @@ def build_closed_loop(config: ClosedLoopConfig | None = None) -> ClosedLoop:
     diagram.set_name("sam_closed_loop")
     systems = {"plant": plant, "imu": imu, "controller": controller, "push": push, **extra}
     return ClosedLoop(diagram=diagram, sam=sam, config=config, systems=systems, logs=channels)
-
-
-def _constant_schedule(gains) -> dict:
-    """A schedule table that keeps Kv, Kw fixed (for a law that only needs the current l1)."""
-    return {"l1": [1e-3, 1e3], "Kv": [gains.Kv] * 2, "Kw": [gains.Kw] * 2,
-            "cutoff_hz": [1.0, 1.0]}
 
 
 def _chain_length_port(builder, config: ClosedLoopConfig, extra: dict):

@@ -76,12 +76,13 @@ class ScheduledImuDampingController(LeafSystem):
     """IMU-only damping law with Kv, Kw and l1 following the ``l1`` input (module docstring).
 
     base: the law's other settings (l2, yaw hold, saturation); its Kv, Kw and l1 are replaced
-    by the schedule at the current l1.
+    by the schedule at the current l1. With table None the gains stay base's and only l1
+    follows the input (a fixed-gain law that knows the current chain length).
     """
 
-    def __init__(self, table: dict, base: DampingGains | None = None):
+    def __init__(self, table: dict | None, base: DampingGains | None = None):
         super().__init__()
-        self._table = check_schedule_table(table)
+        self._table = None if table is None else check_schedule_table(table)
         self._base = (base or DampingGains()).validate()
         self.w_input = self.DeclareVectorInputPort("w_WB_B", 3)
         self.w_lp_input = self.DeclareVectorInputPort("w_lp_B", 3)
@@ -95,9 +96,10 @@ class ScheduledImuDampingController(LeafSystem):
 
     def gains_vector(self, l1: float) -> np.ndarray:
         """DampingGains.vector() with the scheduled Kv, Kw and the current l1."""
-        Kv, Kw, _ = gains_at(self._table, l1)
         p = self._base.vector()
-        p[0], p[1], p[2] = Kv, Kw, l1
+        if self._table is not None:
+            p[0], p[1], _ = gains_at(self._table, l1)
+        p[2] = l1
         return p
 
     def _calc_wrench(self, context, output):

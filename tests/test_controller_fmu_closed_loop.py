@@ -49,9 +49,10 @@ def test_fmu_controller_configuration_is_checked():
         config.validate()
 
 
-def test_constant_l1_input_equals_the_fixed_law():
-    fixed = simulate(build_closed_loop(_push(5.0)))
-    with_input = simulate(build_closed_loop(_push(5.0, l1_from_winch=True)))
+@pytest.mark.parametrize("discrete", [True, False])
+def test_constant_l1_input_equals_the_fixed_law(discrete):
+    fixed = simulate(build_closed_loop(_push(5.0, discrete=discrete)))
+    with_input = simulate(build_closed_loop(_push(5.0, l1_from_winch=True, discrete=discrete)))
     assert np.array_equal(fixed["wrench"], with_input["wrench"])
 
 
