@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from diagrams.config import ClosedLoopConfig
+from diagrams.config import ClosedLoopConfig, config_to_dict
 from scenarios import results
 from scenarios.common import label, run, with_controller
 
@@ -57,7 +57,7 @@ def run_controllers(scenario: str, config: ClosedLoopConfig, kinds, out, *, onse
     results.write_json(out / "summary.json", {
         "scenario": scenario, "crane": config.crane.source, "arm": config.arm.source,
         "controllers": summary, "cutoff_hz": config.cutoff_hz(),
-        "config": results.config_dict(config)})
+        "config": config_to_dict(config)})
     print(results.format_table({labels[k]: v for k, v in summary.items()}))
     print(f"results in {out}")
     return summary

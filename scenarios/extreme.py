@@ -9,6 +9,7 @@ import argparse
 import matplotlib.pyplot as plt
 import numpy as np
 
+from diagrams.config import config_to_dict
 from drake_systems.sam_plant import STATE_NAMES
 from scenarios import results
 from scenarios.common import (
@@ -65,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     metrics["wall_time_s"] = seconds
     results.write_json(out / "summary.json", {"scenario": "extreme", "states": rows,
                                               "controller": metrics,
-                                              "config": results.config_dict(config)})
+                                              "config": config_to_dict(config)})
     figure, axes = plt.subplots(2, 1, figsize=(10, 8), sharex=True)
     for i, name in enumerate(STATE_NAMES[:6]):
         axes[0].plot(t, np.degrees(state[:, i]), label=name)

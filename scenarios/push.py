@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from diagrams.config import config_to_dict
 from scenarios import results
 from scenarios.common import (
     add_common_arguments,
@@ -71,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"l1 = {config.plant.l1:g} m")
     results.write_json(out / "summary.json", {
         "scenario": "push", "controllers": summary, "cutoff_hz": config.cutoff_hz(),
-        "config": results.config_dict(config)})
+        "config": config_to_dict(config)})
     if args.html:
         from scenarios.visualize import save_html
 

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import signal
 
+from diagrams.config import config_to_dict
 from diagrams.linearization import linearize_sam, oscillation_frequencies_hz
 from drake_systems.parameters import cutoff_from_modes_hz, mode_frequencies_hz
 from scenarios import results
@@ -109,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         "cutoff_from_spectrum_hz": cutoff_from_modes_hz(*peaks) if len(peaks) == 2 else None,
         "frequency_resolution_hz": float(frequency[1] - frequency[0]),
         "wall_time_s": seconds,
-        "config": results.config_dict(config),
+        "config": config_to_dict(config),
     }
     results.write_json(out / "summary.json", summary)
     print(f"release: chain {config.initial.joint1_deg} deg, link 2 "

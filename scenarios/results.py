@@ -142,14 +142,8 @@ def _json_ready(value):
     return value
 
 
-def config_dict(config) -> dict:
-    """A configuration dataclass as plain data."""
-    import dataclasses
-
-    return dataclasses.asdict(config)
-
-
 def write_json(path: Path, data: dict) -> Path:
+    """`data` as JSON (non-finite floats as strings, numpy scalars as numbers)."""
     path.write_text(json.dumps(_json_ready(data), indent=2) + "\n")
     return path
 
