@@ -228,9 +228,10 @@ class DiscreteImuDampingController(LeafSystem):
         self.period = float(period)
         self._schedule = None
         if schedule is not None:
-            from drake_systems.scheduled_gains import check_schedule_table
+            from drake_systems.scheduled_gains import check_schedule_table, gains_at
 
             self._schedule = check_schedule_table(schedule)
+            self._gains_at = gains_at  # bound here, not imported on every sample
             l1_input = True
         self.DeclareNumericParameter(BasicVector(self._gains.vector()))
         self.DeclareNumericParameter(BasicVector([float(tau)]))
@@ -250,9 +251,7 @@ class DiscreteImuDampingController(LeafSystem):
             p = p.copy()
             p[2] = self.l1_input.Eval(context)[0]
             if self._schedule is not None:
-                from drake_systems.scheduled_gains import gains_at
-
-                p[0], p[1], cutoff_hz = gains_at(self._schedule, p[2])
+                p[0], p[1], cutoff_hz = self._gains_at(self._schedule, p[2])
                 tau = 1.0 / (2.0 * math.pi * cutoff_hz)
         a = math.exp(-self.period / tau)
         w = self.w_input.Eval(context)
